@@ -24,6 +24,10 @@ enum Command {
         /// Cases solved in parallel [default: available cores].
         #[arg(long)]
         jobs: Option<usize>,
+        /// Threads evaluating elements inside each case [default: 1]. For studies with fewer
+        /// cases than cores; results are bit-identical for any value, only wall_s changes.
+        #[arg(long, default_value_t = 1)]
+        threads_per_case: usize,
         /// Skip cases whose outputs are complete; redo torn ones.
         #[arg(long)]
         resume: bool,
@@ -89,7 +93,7 @@ fn main() -> ExitCode {
                 ExitCode::SUCCESS
             }
         },
-        Command::Run { study, out, jobs, resume, shard, quiet } => {
+        Command::Run { study, out, jobs, threads_per_case, resume, shard, quiet } => {
             let s = match Study::load(&study) {
                 Ok(s) => s,
                 Err(e) => return fail(e),
@@ -97,9 +101,12 @@ fn main() -> ExitCode {
             if jobs == Some(0) {
                 return fail("--jobs must be >= 1");
             }
+            if threads_per_case == 0 {
+                return fail("--threads-per-case must be >= 1");
+            }
             let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
             let out = out.unwrap_or_else(|| PathBuf::from("outputs").join(&s.name));
-            let opts = RunOptions { out: out.clone(), jobs, resume, shard, quiet };
+            let opts = RunOptions { out: out.clone(), jobs, threads_per_case, resume, shard, quiet };
             match study::run(&s, &opts) {
                 Err(e) => fail(e),
                 Ok(st) => {

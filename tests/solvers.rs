@@ -44,3 +44,23 @@ fn dr_and_the_hybrid_reach_the_stable_far_branch_of_the_hinged_roof() {
     let r = solve(&model, &SolverSettings { method: Method::Newton, ..Default::default() }, &mut s, lf).unwrap();
     eprintln!("plain Newton, one step: {} at -W_C = {:.3}", r.outcome, hinged_roof::centre_deflection(&s, centre));
 }
+
+/// Threads inside one solve change nothing but the wall time: the hybrid on a coarse sheared
+/// sheet takes the same steps, switches and final state with 1 and 2 element threads.
+#[test]
+fn element_threads_do_not_change_a_solve() {
+    use wrinkle::scene::membrane::Membrane;
+    let m = Membrane { nx: 38, ny: 13, ..Membrane::shear() };
+    let run = |threads| {
+        let (model, mut state) = m.build().unwrap();
+        let st = SolverSettings { method: Method::Hybrid, history_stride: 1000, threads, ..SolverSettings::default() };
+        let mut rep = solve(&model, &st, &mut state, 1.0).unwrap();
+        rep.wall_s = 0.0;
+        (rep, state)
+    };
+    let (r1, s1) = run(1);
+    let (r2, s2) = run(2);
+    assert!(r1.converged(), "{}", r1.outcome);
+    assert_eq!(r1, r2);
+    assert_eq!(s1, s2);
+}

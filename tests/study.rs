@@ -29,7 +29,7 @@ fn tmp(name: &str) -> PathBuf {
 }
 
 fn opts(out: &Path, jobs: usize) -> RunOptions {
-    RunOptions { out: out.to_path_buf(), jobs, resume: false, shard: None, quiet: true }
+    RunOptions { out: out.to_path_buf(), jobs, threads_per_case: 1, resume: false, shard: None, quiet: true }
 }
 
 /// The error message for a study text (must be an error).

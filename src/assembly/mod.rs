@@ -1,6 +1,12 @@
 //! Assembly: the sparsity pattern of K (upper triangle, CSC, free DOFs only) is built once per
 //! model together with each element's scatter map; force and tangent assembly then allocate
 //! nothing.
+//!
+//! Threads inside one solve (opt-in, `set_threads`): elements are evaluated in batches, each
+//! batch split over scoped threads into a per-element buffer, and the buffer is then scattered
+//! by one thread in element order. The sums are therefore formed in exactly the sequential
+//! order: Q, K and W are bit-identical for any thread count, and so is every solve built on
+//! them.
 
 use crate::element::mitc4::ELEMENT_DOFS;
 use crate::element::ElementKinematics;
@@ -10,6 +16,25 @@ use crate::model::Model;
 use crate::vec3::dot;
 
 const NONE: u32 = u32::MAX;
+
+/// Elements per batch of a threaded internal-force evaluation (buffer: 21 values each).
+const FORCE_BATCH: usize = 8192;
+/// Elements per batch of a threaded tangent evaluation (buffer: 421 values each).
+const TANGENT_BATCH: usize = 1024;
+/// Values per element in the tangent buffer: W, Q (20), K (20 × 20).
+const TANGENT_STRIDE: usize = 1 + ELEMENT_DOFS + ELEMENT_DOFS * ELEMENT_DOFS;
+/// Values per element in the force buffer: W, Q (20).
+const FORCE_STRIDE: usize = 1 + ELEMENT_DOFS;
+
+/// Per-element result buffer of the threaded evaluation (reused between calls).
+#[derive(Debug, Default)]
+struct Scratch(std::sync::Mutex<Vec<f64>>);
+
+impl Clone for Scratch {
+    fn clone(&self) -> Self {
+        Scratch::default()
+    }
+}
 
 /// Sparsity pattern of the tangent and the element → global scatter maps.
 #[derive(Clone, Debug)]
@@ -21,6 +46,9 @@ pub struct Assembler {
     /// global matrix), or NONE when either DOF is constrained or the pair falls in the lower
     /// triangle.
     scatter: Vec<[u32; ELEMENT_DOFS * ELEMENT_DOFS]>,
+    /// Threads evaluating elements (1: the calling thread alone).
+    threads: usize,
+    scratch: Scratch,
 }
 
 /// Element-to-global index of local DOF `i` (node-major) of an element, if free.
@@ -73,7 +101,17 @@ impl Assembler {
                 map
             })
             .collect();
-        Assembler { n, col_ptr, row_idx, scatter }
+        Assembler { n, col_ptr, row_idx, scatter, threads: 1, scratch: Scratch::default() }
+    }
+
+    /// Evaluate elements on `threads` scoped threads (≥ 1; results do not depend on it).
+    pub fn set_threads(&mut self, threads: usize) {
+        self.threads = threads.max(1);
+    }
+
+    /// Threads evaluating elements.
+    pub fn threads(&self) -> usize {
+        self.threads
     }
 
     /// Number of equations.
@@ -100,6 +138,9 @@ impl Assembler {
     /// that reactions can be read) and the strain energy W (N·mm).
     pub fn internal_force(&self, model: &Model, state: &State, q_nodal: &mut [f64]) -> f64 {
         q_nodal.fill(0.0);
+        if self.threads > 1 {
+            return self.threaded(model, state, FORCE_BATCH, FORCE_STRIDE, q_nodal, None);
+        }
         let mut qe = [0.0; ELEMENT_DOFS];
         let mut energy = 0.0;
         for e in &model.elements {
@@ -115,6 +156,9 @@ impl Assembler {
         assert_eq!(k_values.len(), self.nnz(), "tangent value buffer must match the pattern");
         q_nodal.fill(0.0);
         k_values.fill(0.0);
+        if self.threads > 1 {
+            return self.threaded(model, state, TANGENT_BATCH, TANGENT_STRIDE, q_nodal, Some(k_values));
+        }
         let mut qe = [0.0; ELEMENT_DOFS];
         let mut ke = [[0.0; ELEMENT_DOFS]; ELEMENT_DOFS];
         let mut energy = 0.0;
@@ -127,6 +171,55 @@ impl Assembler {
                     let p = map[i * ELEMENT_DOFS + j];
                     if p != NONE {
                         k_values[p as usize] += ke[i][j];
+                    }
+                }
+            }
+        }
+        energy
+    }
+
+    /// The threaded evaluation of `internal_force` (k = None) or `tangent`: per batch, the
+    /// elements are split into `threads` contiguous ranges evaluated concurrently into the
+    /// scratch buffer (`stride` values per element: W, Q, then K row-major when wanted), then
+    /// scattered in element order.
+    fn threaded(&self, model: &Model, state: &State, batch: usize, stride: usize, q_nodal: &mut [f64], mut k_values: Option<&mut [f64]>) -> f64 {
+        let mut buf = self.scratch.0.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+        let elements = &model.elements;
+        buf.resize(batch.min(elements.len()) * stride, 0.0);
+        let with_k = k_values.is_some();
+        let mut energy = 0.0;
+        for (b, block) in elements.chunks(batch).enumerate() {
+            let out = &mut buf[..block.len() * stride];
+            let per_thread = block.len().div_ceil(self.threads);
+            std::thread::scope(|scope| {
+                for (els, vals) in block.chunks(per_thread).zip(out.chunks_mut(per_thread * stride)) {
+                    scope.spawn(move || {
+                        let mut qe = [0.0; ELEMENT_DOFS];
+                        let mut ke = [[0.0; ELEMENT_DOFS]; ELEMENT_DOFS];
+                        for (e, v) in els.iter().zip(vals.chunks_mut(stride)) {
+                            let kin = ElementKinematics::gather(model, state, &e.nodes);
+                            v[0] = if with_k { e.tangent(&kin, &mut qe, &mut ke) } else { e.internal_force(&kin, &mut qe) };
+                            v[1..=ELEMENT_DOFS].copy_from_slice(&qe);
+                            if with_k {
+                                for (i, row) in ke.iter().enumerate() {
+                                    v[1 + ELEMENT_DOFS * (i + 1)..1 + ELEMENT_DOFS * (i + 2)].copy_from_slice(row);
+                                }
+                            }
+                        }
+                    });
+                }
+            });
+            for (i, v) in out.chunks(stride).enumerate() {
+                let e = b * batch + i;
+                energy += v[0];
+                let qe: &[f64; ELEMENT_DOFS] = v[1..=ELEMENT_DOFS].try_into().expect("stride holds Q");
+                scatter_vector(&elements[e].nodes, qe, q_nodal);
+                if let Some(k) = k_values.as_deref_mut() {
+                    let map = &self.scatter[e];
+                    for (ij, &p) in map.iter().enumerate() {
+                        if p != NONE {
+                            k[p as usize] += v[1 + ELEMENT_DOFS + ij];
+                        }
                     }
                 }
             }
@@ -182,4 +275,41 @@ pub fn constrained_norm2(model: &Model, nodal: &[f64]) -> f64 {
         }
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::membrane::Membrane;
+
+    /// The threaded evaluation forms every sum in the sequential order, so Q, K and W must be
+    /// bit-identical (not merely close) for any thread count, across batch boundaries.
+    #[test]
+    fn threaded_assembly_is_bit_identical_to_sequential() {
+        // 48 × 24 = 1152 elements: more than one tangent batch.
+        let m = Membrane { nx: 48, ny: 24, ..Membrane::shear() };
+        let (model, mut state) = m.build().unwrap();
+        // A strained, rotated state: the homogeneous shear plus a turn of every free triad.
+        let n = model.dofs.n_free();
+        let du: Vec<f64> = (0..n).map(|i| 1e-3 * ((i * 37 % 101) as f64 / 101.0 - 0.5)).collect();
+        state.apply_increment(&model, &du, 1.0);
+        let nodal = model.dofs.n_nodes() * DOFS_PER_NODE;
+        let mut asm = Assembler::new(&model);
+        assert!(model.elements.len() > TANGENT_BATCH);
+        let (mut q1, mut k1) = (vec![0.0; nodal], vec![0.0; asm.nnz()]);
+        let w1 = asm.tangent(&model, &state, &mut q1, &mut k1);
+        let mut f1 = vec![0.0; nodal];
+        let v1 = asm.internal_force(&model, &state, &mut f1);
+        assert!(w1 > 0.0 && q1.iter().any(|&x| x != 0.0));
+        for threads in [2, 3, 7] {
+            asm.set_threads(threads);
+            let (mut q, mut k) = (vec![0.0; nodal], vec![0.0; asm.nnz()]);
+            let w = asm.tangent(&model, &state, &mut q, &mut k);
+            let mut f = vec![0.0; nodal];
+            let v = asm.internal_force(&model, &state, &mut f);
+            assert_eq!(w.to_bits(), w1.to_bits(), "{threads} threads: W");
+            assert_eq!(v.to_bits(), v1.to_bits(), "{threads} threads: W (force pass)");
+            assert!(q == q1 && f == f1 && k == k1, "{threads} threads: Q or K differ");
+        }
+    }
 }

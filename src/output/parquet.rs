@@ -49,6 +49,7 @@ pub fn summary_frame(rows: &[SummaryRow]) -> PolarsResult<DataFrame> {
         col!("wrinkled_fraction", |r: &SummaryRow| r.wrinkled_fraction),
         col!("unstable", |r: &SummaryRow| r.unstable),
         col!("tangent_evals", |r: &SummaryRow| r.tangent_evals),
+        col!("threads", |r: &SummaryRow| r.threads),
         col!("E_MPa", |r: &SummaryRow| r.E_MPa),
         col!("nu", |r: &SummaryRow| r.nu),
         col!("mode", |r: &SummaryRow| r.mode.clone()),

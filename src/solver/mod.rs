@@ -25,6 +25,7 @@ use dr::{Damping, DrExit, DynamicRelaxation, Tolerances};
 pub fn solve(model: &Model, settings: &SolverSettings, state: &mut State, load_factor: f64) -> Result<SolveReport, FactorError> {
     let t0 = std::time::Instant::now();
     let mut newton = Newton::new(model, NewtonSettings { r_tol: settings.r_tol, max_iter: settings.nr_max_iter })?;
+    newton.assembler.set_threads(settings.threads);
     let mut report = SolveReport::new();
     match settings.method {
         Method::Hybrid => hybrid::solve(model, settings, &mut newton, state, load_factor, &mut report),

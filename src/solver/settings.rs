@@ -79,6 +79,9 @@ pub struct SolverSettings {
     /// Hybrid: when Newton converges to a state whose tangent has negative pivots, go back to
     /// DR (with tightened tolerances) instead of stopping at an unstable equilibrium.
     pub reject_unstable: bool,
+    /// Threads evaluating elements inside this one solve (1: the calling thread). A run
+    /// property, not a case parameter: results are bit-identical for any value.
+    pub threads: usize,
 }
 
 impl Default for SolverSettings {
@@ -97,6 +100,7 @@ impl Default for SolverSettings {
             mass: MassSettings::default(),
             history_stride: 1,
             reject_unstable: true,
+            threads: 1,
         }
     }
 }

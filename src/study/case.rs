@@ -77,6 +77,9 @@ pub struct SummaryRow {
     pub residual_evals: u64,
     /// Tangent assemblies.
     pub tangent_evals: u64,
+    /// Threads that evaluated elements inside this case (`--threads-per-case`); `wall_s` is
+    /// measured with them.
+    pub threads: u64,
     /// LDLᵀ factorizations.
     pub factorizations: u64,
     /// Phase switches of the hybrid.
@@ -223,6 +226,7 @@ fn base_row(case: &Case) -> SummaryRow {
         nr_iterations: 0,
         residual_evals: 0,
         tangent_evals: 0,
+        threads: 1,
         factorizations: 0,
         switches: 0,
         negative_pivots: None,
@@ -277,6 +281,7 @@ pub fn run_case(case: &Case, section_at: Option<f64>) -> (CaseResult, Option<Cas
     row.nr_iterations = report.nr_iterations as u64;
     row.residual_evals = report.residual_evals as u64;
     row.tangent_evals = report.tangent_evals as u64;
+    row.threads = case.solver.threads as u64;
     row.factorizations = report.factorizations as u64;
     row.switches = report.switches.len() as u64;
     row.negative_pivots = report.final_inertia.map(|i| i.negative as u64);

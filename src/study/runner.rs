@@ -55,6 +55,8 @@ pub struct RunOptions {
     pub out: PathBuf,
     /// Worker threads (cases in parallel).
     pub jobs: usize,
+    /// Threads evaluating elements inside each case (1: none; results do not depend on it).
+    pub threads_per_case: usize,
     /// Skip complete cases.
     pub resume: bool,
     /// Run one shard only.
@@ -172,7 +174,13 @@ pub fn run(study: &Study, opts: &RunOptions) -> Result<RunStats, StudyError> {
             if let Some(b) = &bar {
                 status(b);
             }
-            let (mut result, err) = run_case(case, study.output.section_at);
+            let (mut result, err) = if opts.threads_per_case > 1 {
+                let mut threaded = (*case).clone();
+                threaded.solver.threads = opts.threads_per_case;
+                run_case(&threaded, study.output.section_at)
+            } else {
+                run_case(case, study.output.section_at)
+            };
             if let Some(e) = &err {
                 setup.fetch_add(1, Ordering::Relaxed);
                 result.summary.outcome = "setup_failed".into();
