@@ -191,3 +191,34 @@ fn newton_reports_typed_outcomes_instead_of_panicking() {
     assert_eq!(rep.final_inertia.map(|i| i.negative), Some(0));
     assert_eq!(rep.factorizations, rep.history.len());
 }
+
+/// The energy line search of the hybrid's Newton phases (an extension, design.md §3.2): on a
+/// sheared sheet part-way through DR, where the wrinkled state is not yet reached, the full
+/// Newton step raises the potential; the searched step must lower it (Armijo) with t < 1.
+#[test]
+fn the_energy_line_search_lowers_the_potential_where_the_full_step_raises_it() {
+    use wrinkle::scene::membrane::Membrane;
+    use wrinkle::solver::dr::{Damping, DynamicRelaxation, MassSettings, Tolerances};
+    use wrinkle::solver::SolveReport;
+    let m = Membrane { nx: 38, ny: 13, ..Membrane::shear() };
+    let (model, mut state) = m.build().unwrap();
+    let mut newton = Newton::new(&model, NewtonSettings::default()).unwrap();
+    let mut dr = DynamicRelaxation::new(&model, &newton.assembler, Damping::Kinetic, MassSettings::default(), 1000);
+    let mut rep = SolveReport::new();
+    dr.run(&model, &newton.assembler, &mut state, 1.0, Tolerances { r_tol: 0.0, u_tol: 0.0 }, 1500, &mut rep);
+    let a = newton.assemble(&model, &state, 1.0);
+    let inertia = newton.factor().unwrap();
+    // The full step, for comparison.
+    let mut full = state.clone();
+    newton.correct(&model, &mut full);
+    let w_full = newton.assemble(&model, &full, 1.0).energy;
+    // The searched step from the same state (F = 0 here: the potential is W).
+    let a2 = newton.assemble(&model, &state, 1.0);
+    assert_eq!(a2.energy.to_bits(), a.energy.to_bits());
+    newton.factor().unwrap();
+    let step = newton.correct_with_line_search(&model, &mut state, 1.0, a.energy).expect("a descent step exists");
+    let w = newton.assemble(&model, &state, 1.0).energy;
+    eprintln!("W {:.9} -> full step {:.9}, searched step (t = {}) {:.9}; negative pivots {}", a.energy, w_full, step.step, w, inertia.negative);
+    assert!(w_full > a.energy, "this state must be one where the full step raises W (else the test shows nothing)");
+    assert!(step.step < 1.0 && w < a.energy, "the searched step lowers W");
+}

@@ -45,22 +45,24 @@ fn dr_and_the_hybrid_reach_the_stable_far_branch_of_the_hinged_roof() {
     eprintln!("plain Newton, one step: {} at -W_C = {:.3}", r.outcome, hinged_roof::centre_deflection(&s, centre));
 }
 
-/// Threads inside one solve change nothing but the wall time: the hybrid on a coarse sheared
-/// sheet takes the same steps, switches and final state with 1 and 2 element threads.
+/// Threads inside one solve change nothing but the wall time: the hybrid on a stretched sheet
+/// of 128 × 64 elements (enough for two element threads) takes the same steps, Newton
+/// iterations and final state with 1 and 2 threads. A loose first tolerance gets it into
+/// Newton (threaded tangents) within the small step budget.
 #[test]
 fn element_threads_do_not_change_a_solve() {
     use wrinkle::scene::membrane::Membrane;
-    let m = Membrane { nx: 38, ny: 13, ..Membrane::shear() };
+    let m = Membrane { nx: 128, ny: 64, ..Membrane::tension() };
     let run = |threads| {
         let (model, mut state) = m.build().unwrap();
-        let st = SolverSettings { method: Method::Hybrid, history_stride: 1000, threads, ..SolverSettings::default() };
+        let st = SolverSettings { method: Method::Hybrid, r_tol_initial: 1e-3, u_tol_initial: 1.0, max_steps: 200, history_stride: 10, threads, ..SolverSettings::default() };
         let mut rep = solve(&model, &st, &mut state, 1.0).unwrap();
         rep.wall_s = 0.0;
         (rep, state)
     };
     let (r1, s1) = run(1);
     let (r2, s2) = run(2);
-    assert!(r1.converged(), "{}", r1.outcome);
+    assert!(r1.nr_iterations > 0 && r1.dr_steps > 0, "both phases ran: {} DR, {} NR", r1.dr_steps, r1.nr_iterations);
     assert_eq!(r1, r2);
     assert_eq!(s1, s2);
 }

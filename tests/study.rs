@@ -57,6 +57,8 @@ fn bad_input_is_refused_naming_the_key_and_the_line() {
         ("[load]\nP = 300.0\n", "a toggle key on a membrane", &["test.toml:4", "load.P"]),
         ("[output]\nfields = 1\n", "wrong type for a flag", &["test.toml:4"]),
         ("[output]\nsection_at = 500.0\n", "section line outside the sheet", &["test.toml:4", "output.section_at", "outside"]),
+        ("[solver]\nline_search = \"yes\"\n", "wrong type for line_search", &["test.toml:4", "boolean"]),
+        ("[solver]\nmethod = \"kinetic\"\nline_search = true\n", "line search without the hybrid", &["test.toml:5", "solver.line_search", "hybrid only"]),
     ];
     for (tail, what, needles) in cases {
         let msg = error_of(&format!("{base}{tail}"));
@@ -147,6 +149,25 @@ fn case_ids_are_stable_when_the_grid_grows() {
     ids.sort();
     ids.dedup();
     assert_eq!(ids.len(), 12, "ids are unique");
+}
+
+/// The line search is an extension key: grids without it keep their ids, and it multiplies
+/// the hybrid's cases only (a DR method has no Newton phase to search in).
+#[test]
+fn the_line_search_key_adds_hybrid_cases_only_and_keeps_the_old_ids() {
+    let small = parse(SMALL).unwrap();
+    let with = parse(&SMALL.replace("history_stride = 100", "history_stride = 100\nline_search = [false, true]")).unwrap();
+    let a = small.grid.expand(small.scene, 1);
+    let b = with.grid.expand(with.scene, 1);
+    // 2 loads × (hybrid, hybrid + line search, kinetic).
+    assert_eq!(b.len(), 6);
+    for c in &a {
+        assert!(b.iter().any(|d| d.id == c.id && !d.solver.line_search), "{} lost its id", c.id);
+    }
+    let searched: Vec<_> = b.iter().filter(|c| c.solver.line_search).collect();
+    assert_eq!(searched.len(), 2);
+    assert!(searched.iter().all(|c| c.solver.method == wrinkle::solver::Method::Hybrid && c.method_label() == "hybrid + line search"));
+    assert!(searched.iter().all(|c| a.iter().all(|d| d.id != c.id)), "a line-search case has an id of its own");
 }
 
 #[test]

@@ -21,6 +21,8 @@ const NONE: u32 = u32::MAX;
 const FORCE_BATCH: usize = 8192;
 /// Elements per batch of a threaded tangent evaluation (buffer: 421 values each).
 const TANGENT_BATCH: usize = 1024;
+/// Fewest elements per thread for which threads are started (see `threaded_pays`).
+const MIN_ELEMENTS_PER_THREAD: usize = 4096;
 /// Values per element in the tangent buffer: W, Q (20), K (20 × 20).
 const TANGENT_STRIDE: usize = 1 + ELEMENT_DOFS + ELEMENT_DOFS * ELEMENT_DOFS;
 /// Values per element in the force buffer: W, Q (20).
@@ -138,7 +140,7 @@ impl Assembler {
     /// that reactions can be read) and the strain energy W (N·mm).
     pub fn internal_force(&self, model: &Model, state: &State, q_nodal: &mut [f64]) -> f64 {
         q_nodal.fill(0.0);
-        if self.threads > 1 {
+        if self.threaded_pays(model) {
             return self.threaded(model, state, FORCE_BATCH, FORCE_STRIDE, q_nodal, None);
         }
         let mut qe = [0.0; ELEMENT_DOFS];
@@ -156,7 +158,7 @@ impl Assembler {
         assert_eq!(k_values.len(), self.nnz(), "tangent value buffer must match the pattern");
         q_nodal.fill(0.0);
         k_values.fill(0.0);
-        if self.threads > 1 {
+        if self.threaded_pays(model) {
             return self.threaded(model, state, TANGENT_BATCH, TANGENT_STRIDE, q_nodal, Some(k_values));
         }
         let mut qe = [0.0; ELEMENT_DOFS];
@@ -178,6 +180,13 @@ impl Assembler {
         energy
     }
 
+    /// Threads are used only with at least `MIN_ELEMENTS_PER_THREAD` elements each: starting
+    /// a thread costs 50–70 µs on the 2-core machines measured (a force pass over 3040 elements
+    /// takes about 0.7 ms), so smaller models run on the calling thread.
+    fn threaded_pays(&self, model: &Model) -> bool {
+        self.threads > 1 && model.elements.len() >= MIN_ELEMENTS_PER_THREAD * self.threads
+    }
+
     /// The threaded evaluation of `internal_force` (k = None) or `tangent`: per batch, the
     /// elements are split into `threads` contiguous ranges evaluated concurrently into the
     /// scratch buffer (`stride` values per element: W, Q, then K row-major when wanted), then
@@ -191,22 +200,29 @@ impl Assembler {
         for (b, block) in elements.chunks(batch).enumerate() {
             let out = &mut buf[..block.len() * stride];
             let per_thread = block.len().div_ceil(self.threads);
-            std::thread::scope(|scope| {
-                for (els, vals) in block.chunks(per_thread).zip(out.chunks_mut(per_thread * stride)) {
-                    scope.spawn(move || {
-                        let mut qe = [0.0; ELEMENT_DOFS];
-                        let mut ke = [[0.0; ELEMENT_DOFS]; ELEMENT_DOFS];
-                        for (e, v) in els.iter().zip(vals.chunks_mut(stride)) {
-                            let kin = ElementKinematics::gather(model, state, &e.nodes);
-                            v[0] = if with_k { e.tangent(&kin, &mut qe, &mut ke) } else { e.internal_force(&kin, &mut qe) };
-                            v[1..=ELEMENT_DOFS].copy_from_slice(&qe);
-                            if with_k {
-                                for (i, row) in ke.iter().enumerate() {
-                                    v[1 + ELEMENT_DOFS * (i + 1)..1 + ELEMENT_DOFS * (i + 2)].copy_from_slice(row);
-                                }
-                            }
+            let evaluate = move |els: &[crate::element::mitc4::Mitc4], vals: &mut [f64]| {
+                let mut qe = [0.0; ELEMENT_DOFS];
+                let mut ke = [[0.0; ELEMENT_DOFS]; ELEMENT_DOFS];
+                for (e, v) in els.iter().zip(vals.chunks_mut(stride)) {
+                    let kin = ElementKinematics::gather(model, state, &e.nodes);
+                    v[0] = if with_k { e.tangent(&kin, &mut qe, &mut ke) } else { e.internal_force(&kin, &mut qe) };
+                    v[1..=ELEMENT_DOFS].copy_from_slice(&qe);
+                    if with_k {
+                        for (i, row) in ke.iter().enumerate() {
+                            v[1 + ELEMENT_DOFS * (i + 1)..1 + ELEMENT_DOFS * (i + 2)].copy_from_slice(row);
                         }
-                    });
+                    }
+                }
+            };
+            // Spawned threads take all ranges but the first, which the calling thread does.
+            std::thread::scope(|scope| {
+                let mut ranges = block.chunks(per_thread).zip(out.chunks_mut(per_thread * stride));
+                let first = ranges.next();
+                for (els, vals) in ranges {
+                    scope.spawn(move || evaluate(els, vals));
+                }
+                if let Some((els, vals)) = first {
+                    evaluate(els, vals);
                 }
             });
             for (i, v) in out.chunks(stride).enumerate() {
@@ -253,6 +269,12 @@ pub fn external_force(model: &Model, state: &State, load_factor: f64, f_nodal: &
     }
 }
 
+/// Work of the dead nodal forces at load factor λ, λ Σ fᵀu (N·mm); nodal moments are not
+/// included (they turn with the triads).
+pub fn external_work(model: &Model, state: &State, load_factor: f64) -> f64 {
+    model.loads.forces.iter().map(|&(n, f)| load_factor * dot(f, state.displacement[n])).sum()
+}
+
 /// Gather the free entries of a node-major vector into equation order.
 pub fn gather_free(model: &Model, nodal: &[f64], free: &mut [f64]) {
     for n in 0..model.dofs.n_nodes() {
@@ -286,8 +308,8 @@ mod tests {
     /// bit-identical (not merely close) for any thread count, across batch boundaries.
     #[test]
     fn threaded_assembly_is_bit_identical_to_sequential() {
-        // 48 × 24 = 1152 elements: more than one tangent batch.
-        let m = Membrane { nx: 48, ny: 24, ..Membrane::shear() };
+        // 130 × 96 = 12 480 elements: threads start for up to 3 threads, across batches.
+        let m = Membrane { nx: 130, ny: 96, ..Membrane::shear() };
         let (model, mut state) = m.build().unwrap();
         // A strained, rotated state: the homogeneous shear plus a turn of every free triad.
         let n = model.dofs.n_free();
@@ -296,12 +318,15 @@ mod tests {
         let nodal = model.dofs.n_nodes() * DOFS_PER_NODE;
         let mut asm = Assembler::new(&model);
         assert!(model.elements.len() > TANGENT_BATCH);
+        asm.set_threads(3);
+        assert!(asm.threaded_pays(&model));
+        asm.set_threads(1);
         let (mut q1, mut k1) = (vec![0.0; nodal], vec![0.0; asm.nnz()]);
         let w1 = asm.tangent(&model, &state, &mut q1, &mut k1);
         let mut f1 = vec![0.0; nodal];
         let v1 = asm.internal_force(&model, &state, &mut f1);
         assert!(w1 > 0.0 && q1.iter().any(|&x| x != 0.0));
-        for threads in [2, 3, 7] {
+        for threads in [2, 3] {
             asm.set_threads(threads);
             let (mut q, mut k) = (vec![0.0; nodal], vec![0.0; asm.nnz()]);
             let w = asm.tangent(&model, &state, &mut q, &mut k);

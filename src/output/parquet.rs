@@ -50,6 +50,7 @@ pub fn summary_frame(rows: &[SummaryRow]) -> PolarsResult<DataFrame> {
         col!("unstable", |r: &SummaryRow| r.unstable),
         col!("tangent_evals", |r: &SummaryRow| r.tangent_evals),
         col!("threads", |r: &SummaryRow| r.threads),
+        col!("line_search", |r: &SummaryRow| r.line_search),
         col!("E_MPa", |r: &SummaryRow| r.E_MPa),
         col!("nu", |r: &SummaryRow| r.nu),
         col!("mode", |r: &SummaryRow| r.mode.clone()),

@@ -7,6 +7,10 @@
 //!    resumes from the configuration (and velocities) at which Newton started.
 //! 5. Repeat. Every switch is recorded.
 //!
+//! Extension (`line_search`, off by default): each Newton step backtracks on the total
+//! potential (`Newton::correct_with_line_search`); no step lowering it sends the hybrid back
+//! to DR like the other failures.
+//!
 //! Extension (`reject_unstable`, on by default): Newton converging to an equilibrium whose
 //! tangent has negative pivots also sends the hybrid back to DR. In tension the residual
 //! measure is dominated by the in-plane reactions, so the loose tolerance holds before the
@@ -101,7 +105,17 @@ pub fn solve(model: &Model, settings: &SolverSettings, newton: &mut Newton, stat
                 break reason;
             }
             previous_sign = Some(inertia.det_sign());
-            let u = newton.correct(model, state);
+            let u = if settings.line_search {
+                match newton.correct_with_line_search(model, state, load_factor, a.energy) {
+                    Some(step) => {
+                        report.residual_evals += step.residual_evals;
+                        step.displacement
+                    }
+                    None => break SwitchReason::LineSearchFailed,
+                }
+            } else {
+                newton.correct(model, state)
+            };
             iteration += 1;
             report.nr_iterations += 1;
             report.displacement = u;

@@ -7,7 +7,7 @@
 use super::criteria::{displacement_measure, residual_measure};
 use super::linear::{FactorError, Inertia, SparseLdlt};
 use super::report::Outcome;
-use crate::assembly::{external_force, Assembler};
+use crate::assembly::{external_force, external_work, Assembler};
 use crate::model::dofs::DOFS_PER_NODE;
 use crate::model::state::State;
 use crate::model::Model;
@@ -25,6 +25,22 @@ impl Default for NewtonSettings {
     fn default() -> Self {
         NewtonSettings { r_tol: 1e-10, max_iter: 30 }
     }
+}
+
+/// Armijo constant c₁ of the energy line search: accept t when Π(t) ≤ Π(0) + c₁ t Π'(0).
+const ARMIJO_C1: f64 = 1e-4;
+/// Halvings of the step before the line search gives up.
+const MAX_HALVINGS: usize = 12;
+
+/// What the energy line search did with one Newton step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LineSearchStep {
+    /// U = ‖tΔu‖²/‖u‖² of the step taken (NaN when none was taken).
+    pub displacement: f64,
+    /// Accepted step length t (0 when none was accepted).
+    pub step: f64,
+    /// Internal-force evaluations spent on trial states.
+    pub residual_evals: usize,
 }
 
 /// One Newton iteration: measures before the update and the inertia of the tangent used.
@@ -107,6 +123,42 @@ impl Newton {
         self.ldlt.solve_in_place(&mut self.r);
         state.apply_increment(model, &self.r, 1.0);
         displacement_measure(model, &self.r, &state.displacement)
+    }
+
+    /// Newton step with an energy line search (an extension of design.md §3.2, off by default).
+    /// Δu solves K Δu = r; along uₜ = u ⊕ tΔu the total potential Π = W − λ Fᵀu (dead nodal
+    /// forces) has Π'(0) = −rᵀΔu, negative when K is positive definite. Then t = 1, ½, ¼, …
+    /// is tried until the Armijo condition holds. When Π'(0) ≥ 0 (K indefinite: Δu is not a
+    /// descent direction), or the model carries nodal moments (which turn with the triads and
+    /// have no potential here), the full step is taken as in plain Newton. Returns None when
+    /// no step length up to 2⁻¹² decreases Π; the state is then unchanged.
+    pub fn correct_with_line_search(&mut self, model: &Model, state: &mut State, load_factor: f64, energy: f64) -> Option<LineSearchStep> {
+        let rhs = self.r.clone();
+        self.ldlt.solve_in_place(&mut self.r);
+        let slope = -self.r.iter().zip(&rhs).map(|(d, r)| d * r).sum::<f64>();
+        if slope >= 0.0 || !model.loads.moments.is_empty() {
+            state.apply_increment(model, &self.r, 1.0);
+            let displacement = displacement_measure(model, &self.r, &state.displacement);
+            return Some(LineSearchStep { displacement, step: 1.0, residual_evals: 0 });
+        }
+        let potential0 = energy - external_work(model, state, load_factor);
+        let mut t = 1.0;
+        let mut evals = 0;
+        for _ in 0..=MAX_HALVINGS {
+            let mut trial = state.clone();
+            trial.apply_increment(model, &self.r, t);
+            let w = self.assembler.internal_force(model, &trial, &mut self.q);
+            evals += 1;
+            let potential = w - external_work(model, &trial, load_factor);
+            if potential.is_finite() && potential <= potential0 + ARMIJO_C1 * t * slope {
+                *state = trial;
+                let step: Vec<f64> = self.r.iter().map(|d| t * d).collect();
+                let displacement = displacement_measure(model, &step, &state.displacement);
+                return Some(LineSearchStep { displacement, step: t, residual_evals: evals });
+            }
+            t *= 0.5;
+        }
+        None
     }
 
     /// The last assembled tangent's values (pattern order of `assembler`).

@@ -87,6 +87,8 @@ pub enum SwitchReason {
     FactorizationFailed,
     /// A Newton iterate became non-finite: back to DR.
     Diverged,
+    /// The energy line search found no step that lowers the potential: back to DR.
+    LineSearchFailed,
     /// Newton converged to an equilibrium whose tangent has negative pivots (a saddle or
     /// worse): back to DR, which can leave it (an extension of the paper's rules,
     /// `SolverSettings::reject_unstable`).
@@ -102,6 +104,7 @@ impl SwitchReason {
             SwitchReason::IterationCap => "iteration_cap",
             SwitchReason::FactorizationFailed => "factorization_failed",
             SwitchReason::Diverged => "nr_diverged",
+            SwitchReason::LineSearchFailed => "line_search_failed",
             SwitchReason::UnstableEquilibrium => "unstable_equilibrium",
         }
     }

@@ -82,6 +82,9 @@ pub struct SolverSettings {
     /// Threads evaluating elements inside this one solve (1: the calling thread). A run
     /// property, not a case parameter: results are bit-identical for any value.
     pub threads: usize,
+    /// Hybrid: its Newton steps backtrack on the total potential energy
+    /// (`Newton::correct_with_line_search`); off by default, as in the paper.
+    pub line_search: bool,
 }
 
 impl Default for SolverSettings {
@@ -101,6 +104,7 @@ impl Default for SolverSettings {
             history_stride: 1,
             reject_unstable: true,
             threads: 1,
+            line_search: false,
         }
     }
 }

@@ -77,6 +77,8 @@ pub struct SummaryRow {
     pub residual_evals: u64,
     /// Tangent assemblies.
     pub tangent_evals: u64,
+    /// Hybrid: energy line search in the Newton phases.
+    pub line_search: bool,
     /// Threads that evaluated elements inside this case (`--threads-per-case`); `wall_s` is
     /// measured with them.
     pub threads: u64,
@@ -227,6 +229,7 @@ fn base_row(case: &Case) -> SummaryRow {
         residual_evals: 0,
         tangent_evals: 0,
         threads: 1,
+        line_search: case.solver.line_search,
         factorizations: 0,
         switches: 0,
         negative_pivots: None,

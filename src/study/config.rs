@@ -51,6 +51,13 @@ impl Scalar for u64 {
     }
 }
 
+impl Scalar for bool {
+    const EXPECTING: &'static str = "a boolean";
+    fn from_bool(v: bool) -> Result<Self, String> {
+        Ok(v)
+    }
+}
+
 impl Scalar for String {
     const EXPECTING: &'static str = "a string";
     fn from_text(v: &str) -> Result<Self, String> {
@@ -253,6 +260,7 @@ struct RawSolver {
     nr_max_iter: P<u64>,
     max_steps: P<u64>,
     history_stride: Option<Spanned<u64>>,
+    line_search: P<bool>,
 }
 
 #[derive(Deserialize, Debug, Default)]
@@ -429,6 +437,7 @@ impl Study {
                 pairs
             }
         };
+        let line_search_span = solver.line_search.as_ref().map(|s| s.span());
         let grid = Grid {
             mesh: meshes,
             thickness: c.list("geometry.thickness", geometry.thickness, d.thickness, finite_positive)?,
@@ -450,7 +459,11 @@ impl Study {
             u_tol: c.list("solver.u_tol", solver.u_tol, 1e-10, tolerance)?,
             nr_max_iter: c.list("solver.nr_max_iter", solver.nr_max_iter, 30, at_least_one)?,
             max_steps: c.list("solver.max_steps", solver.max_steps, 2_000_000, at_least_one)?,
+            line_search: c.list("solver.line_search", solver.line_search, false, |_| Ok(()))?,
         };
+        if let Some(span) = line_search_span.filter(|_| grid.expand(scene, 1).is_empty()) {
+            return Err(c.err("solver.line_search", span, "applies to the hybrid only, and no method of this study is the hybrid: no case is left".into()));
+        }
         let history_stride = match solver.history_stride {
             None => 1,
             Some(s) if *s.get_ref() >= 1 => *s.get_ref() as usize,
@@ -487,6 +500,7 @@ impl Study {
         let f = |v: &[f64]| format!("[{}]", v.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(", "));
         let u = |v: &[u64]| format!("[{}]", v.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(", "));
         let s = |v: Vec<&str>| format!("[{}]", v.iter().map(|x| format!("\"{x}\"")).collect::<Vec<_>>().join(", "));
+        let b = |v: &[bool]| format!("[{}]", v.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(", "));
         let load_key = if self.scene == SceneKind::Toggle { "P" } else { "delta" };
         let mut out = String::new();
         out.push_str(&format!("# Resolved from {} by wrinkle {}; units mm, N, MPa.\n", self.path.display(), env!("CARGO_PKG_VERSION")));
@@ -517,7 +531,7 @@ impl Study {
             f(&g.antisymmetric)
         ));
         out.push_str(&format!(
-            "[solver]\nmethod = {}\nalpha = {}\nbeta = {}\nr_tol_initial = {}\nu_tol_initial = {}\nr_tol = {}\nu_tol = {}\nnr_max_iter = {}\nmax_steps = {}\nhistory_stride = {}\n\n",
+            "[solver]\nmethod = {}\nalpha = {}\nbeta = {}\nr_tol_initial = {}\nu_tol_initial = {}\nr_tol = {}\nu_tol = {}\nnr_max_iter = {}\nmax_steps = {}\nline_search = {}\nhistory_stride = {}\n\n",
             s(g.method.iter().map(|m| m.name()).collect()),
             f(&g.alpha),
             f(&g.beta),
@@ -527,6 +541,7 @@ impl Study {
             f(&g.u_tol),
             u(&g.nr_max_iter),
             u(&g.max_steps),
+            b(&g.line_search),
             self.history_stride
         ));
         out.push_str(&format!("[output]\nfields = {}\nhistory = {}\n", self.output.fields, self.output.history));

@@ -129,6 +129,9 @@ pub struct Grid {
     pub nr_max_iter: Vec<u64>,
     /// DR step budget.
     pub max_steps: Vec<u64>,
+    /// Hybrid: energy line search in the Newton phases (extension; last key, so grids without
+    /// it expand as before).
+    pub line_search: Vec<bool>,
 }
 
 /// One case: a point of the grid.
@@ -161,11 +164,17 @@ pub struct Case {
 }
 
 impl Case {
+    /// The method as shown in reports: `hybrid + line search` for the hybrid with the energy
+    /// line search, the method's name otherwise.
+    pub fn method_label(&self) -> String {
+        if self.solver.line_search { format!("{} + line search", self.solver.method) } else { self.solver.method.to_string() }
+    }
+
     /// `key=value` pairs in canonical order (floats in shortest round-trip form).
     pub fn parameters(&self) -> Vec<(&'static str, String)> {
         let s = &self.solver;
         let load_key = if self.scene == SceneKind::Toggle { "load_N" } else { "delta_mm" };
-        vec![
+        let mut p = vec![
             ("scene", self.scene.name().to_string()),
             ("nx", self.nx.to_string()),
             ("ny", self.ny.to_string()),
@@ -186,7 +195,13 @@ impl Case {
             ("u_tol", format!("{:?}", s.u_tol)),
             ("nr_max_iter", s.nr_max_iter.to_string()),
             ("max_steps", s.max_steps.to_string()),
-        ]
+        ];
+        // Extensions enter the canonical text only when they differ from the default, so the
+        // ids of cases that do not use them stay what they were.
+        if s.line_search {
+            p.push(("line_search", "true".to_string()));
+        }
+        p
     }
 }
 
@@ -201,12 +216,13 @@ fn fnv1a(text: &str) -> u64 {
 }
 
 impl Grid {
-    /// Number of cases.
+    /// Number of points of the full Cartesian product (before cases that do not apply, such
+    /// as a line search for a method without Newton phases, are dropped by `expand`).
     pub fn len(&self) -> usize {
         self.mesh.len() * self.thickness.len() * self.youngs_modulus.len() * self.poisson_ratio.len() * self.load.len()
             * self.amplitude.len() * self.seed.len() * self.mode.len() * self.antisymmetric.len() * self.method.len() * self.alpha.len()
             * self.beta.len() * self.r_tol_initial.len() * self.u_tol_initial.len() * self.r_tol.len() * self.u_tol.len()
-            * self.nr_max_iter.len() * self.max_steps.len()
+            * self.nr_max_iter.len() * self.max_steps.len() * self.line_search.len()
     }
 
     /// True when the grid has no case (validation prevents it).
@@ -220,17 +236,22 @@ impl Grid {
             self.mesh.len(), 1, self.thickness.len(), self.youngs_modulus.len(), self.poisson_ratio.len(), self.load.len(),
             self.amplitude.len(), self.seed.len(), self.mode.len(), self.antisymmetric.len(), self.method.len(), self.alpha.len(),
             self.beta.len(), self.r_tol_initial.len(), self.u_tol_initial.len(), self.r_tol.len(), self.u_tol.len(),
-            self.nr_max_iter.len(), self.max_steps.len(),
+            self.nr_max_iter.len(), self.max_steps.len(), self.line_search.len(),
         ];
         let total: usize = sizes.iter().product();
         let mut cases = Vec::with_capacity(total);
         for index in 0..total {
             // Mixed-radix digits, the last key fastest.
             let mut rest = index;
-            let mut k = [0usize; 19];
+            let mut k = [0usize; 20];
             for d in (0..sizes.len()).rev() {
                 k[d] = rest % sizes[d];
                 rest /= sizes[d];
+            }
+            // The line search is a setting of the hybrid's Newton phases: other methods do not
+            // get a second, identical case for it.
+            if self.line_search[k[19]] && self.method[k[10]] != Method::Hybrid {
+                continue;
             }
             let solver = SolverSettings {
                 method: self.method[k[10]],
@@ -242,6 +263,7 @@ impl Grid {
                 u_tol: self.u_tol[k[16]],
                 nr_max_iter: self.nr_max_iter[k[17]] as usize,
                 max_steps: self.max_steps[k[18]] as usize,
+                line_search: self.line_search[k[19]],
                 history_stride,
                 ..SolverSettings::default()
             };

@@ -138,16 +138,16 @@ pub fn write_report(out: &Path) -> Result<(), StudyError> {
     // Groups: same physical problem, different method.
     let mut groups: BTreeMap<String, Vec<&Case>> = BTreeMap::new();
     for c in &done {
-        groups.entry(group_key(c, &["method"])).or_default().push(c);
+        groups.entry(group_key(c, &["method", "line_search"])).or_default().push(c);
     }
     // Table (the paper's Tables 2–4 in kind).
     let load_col = if study.scene == SceneKind::Toggle { "P (N)" } else { "δ (mm)" };
     let _ = writeln!(md, "## Cases\n");
-    let _ = writeln!(md, "Steps are DR steps + NR iterations (NR in brackets); ratios are wall time over the hybrid's in the same group (same parameters, other method).\n");
+    let _ = writeln!(md, "Steps are DR steps + NR iterations (NR in brackets); ratios are wall time over the hybrid's (without line search) in the same group (same parameters, other method).\n");
     let _ = writeln!(md, "| case | method | {load_col} | seed | mesh | steps [NR] | residual evals | wall (s) | ratio to hybrid | outcome | neg. pivots | wrinkles | wavelength (mm) | max abs w (mm) | apex (mm) | strain energy (mJ) |");
     let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for members in groups.values() {
-        let hybrid_wall = members.iter().find(|c| c.solver.method == crate::solver::Method::Hybrid).map(|c| rows[&c.id].wall_s);
+        let hybrid_wall = members.iter().find(|c| c.solver.method == crate::solver::Method::Hybrid && !c.solver.line_search).map(|c| rows[&c.id].wall_s);
         for c in members {
             let r = &rows[&c.id];
             let opt = |v: Option<f64>, p: usize| v.map_or("–".to_string(), |x| format!("{x:.p$}"));
@@ -155,7 +155,7 @@ pub fn write_report(out: &Path) -> Result<(), StudyError> {
                 md,
                 "| `{}` | {} | {} | {} | {}×{} | {} [{}] | {} | {:.3} | {} | {} | {} | {} | {} | {} | {} | {} |",
                 c.id,
-                c.solver.method,
+                c.method_label(),
                 c.load,
                 c.imperfection.seed,
                 c.nx,
@@ -193,7 +193,7 @@ pub fn write_report(out: &Path) -> Result<(), StudyError> {
                 .filter(|c| rows[&c.id].outcome.starts_with("converged"))
                 .filter_map(|c| {
                     let f = fields(c)?;
-                    Some(Series { label: c.solver.method.to_string(), points: section_profile(&current_z(&f), c.nx, c.ny, lx, ly, line), markers: false, line: true })
+                    Some(Series { label: c.method_label(), points: section_profile(&current_z(&f), c.nx, c.ny, lx, ly, line), markers: false, line: true })
                 })
                 .collect();
             if !series.is_empty() {
@@ -247,7 +247,7 @@ pub fn write_report(out: &Path) -> Result<(), StudyError> {
     // Speed against accuracy.
     let mut race: BTreeMap<String, Vec<&Case>> = BTreeMap::new();
     for c in &done {
-        race.entry(group_key(c, &["method", "r_tol", "u_tol"])).or_default().push(c);
+        race.entry(group_key(c, &["method", "line_search", "r_tol", "u_tol"])).or_default().push(c);
     }
     for (key, members) in race.iter().take(MAX_FIGURES) {
         let tols: std::collections::BTreeSet<u64> = members.iter().map(|c| c.solver.r_tol.to_bits()).collect();
@@ -256,7 +256,7 @@ pub fn write_report(out: &Path) -> Result<(), StudyError> {
         }
         let Some(reference) = members
             .iter()
-            .filter(|c| c.solver.method == crate::solver::Method::Hybrid && rows[&c.id].outcome.starts_with("converged"))
+            .filter(|c| c.solver.method == crate::solver::Method::Hybrid && !c.solver.line_search && rows[&c.id].outcome.starts_with("converged"))
             .min_by(|a, b| a.solver.r_tol.total_cmp(&b.solver.r_tol))
         else {
             continue;
@@ -268,15 +268,15 @@ pub fn write_report(out: &Path) -> Result<(), StudyError> {
         let _ = writeln!(md, "\n## Speed against accuracy\n\nReference: `{}` (hybrid, r_tol = {:e}). Error = ‖u − u_ref‖₂/‖u_ref‖₂.\n", reference.id, reference.solver.r_tol);
         let _ = writeln!(md, "| method | r_tol | outcome | error | wall (s) | residual evals |\n|---|---|---|---|---|---|");
         let mut sorted: Vec<&&Case> = members.iter().filter(|c| c.id != reference.id).collect();
-        sorted.sort_by(|a, b| (a.solver.method.name(), -a.solver.r_tol).partial_cmp(&(b.solver.method.name(), -b.solver.r_tol)).unwrap_or(std::cmp::Ordering::Equal));
+        sorted.sort_by(|a, b| (a.method_label(), -a.solver.r_tol).partial_cmp(&(b.method_label(), -b.solver.r_tol)).unwrap_or(std::cmp::Ordering::Equal));
         for c in sorted {
             let Some(f) = fields(c) else { continue };
             let r = &rows[&c.id];
             let err = (f.u.iter().flatten().zip(fr.u.iter().flatten()).map(|(a, b)| (a - b) * (a - b)).sum::<f64>()).sqrt() / norm;
-            let _ = writeln!(md, "| {} | {:e} | {} | {:.3e} | {:.3} | {} |", c.solver.method, c.solver.r_tol, r.outcome, err, r.wall_s, r.residual_evals);
+            let _ = writeln!(md, "| {} | {:e} | {} | {:.3e} | {:.3} | {} |", c.method_label(), c.solver.r_tol, r.outcome, err, r.wall_s, r.residual_evals);
             if r.outcome.starts_with("converged") {
-                wall.entry(c.solver.method.to_string()).or_default().push((r.wall_s, err));
-                evals.entry(c.solver.method.to_string()).or_default().push((r.residual_evals as f64, err));
+                wall.entry(c.method_label()).or_default().push((r.wall_s, err));
+                evals.entry(c.method_label()).or_default().push((r.residual_evals as f64, err));
             }
         }
         let to_series = |m: BTreeMap<String, Vec<(f64, f64)>>| -> Vec<Series> {
