@@ -3,7 +3,8 @@
 //! nothing.
 //!
 //! Threads inside one solve (opt-in, `set_threads`): elements are evaluated in batches, each
-//! batch split over scoped threads into a per-element buffer, and the buffer is then scattered
+//! batch split over the calling thread and the workers of the assembler's own rayon pool into
+//! a per-element buffer, and the buffer is then scattered
 //! by one thread in element order. The sums are therefore formed in exactly the sequential
 //! order: Q, K and W are bit-identical for any thread count, and so is every solve built on
 //! them.
@@ -21,8 +22,8 @@ const NONE: u32 = u32::MAX;
 const FORCE_BATCH: usize = 8192;
 /// Elements per batch of a threaded tangent evaluation (buffer: 421 values each).
 const TANGENT_BATCH: usize = 1024;
-/// Fewest elements per thread for which threads are started (see `threaded_pays`).
-const MIN_ELEMENTS_PER_THREAD: usize = 4096;
+/// Fewest elements per thread for which the helpers are used (see `threaded_pays`).
+const MIN_ELEMENTS_PER_THREAD: usize = 1024;
 /// Values per element in the tangent buffer: W, Q (20), K (20 × 20).
 const TANGENT_STRIDE: usize = 1 + ELEMENT_DOFS + ELEMENT_DOFS * ELEMENT_DOFS;
 /// Values per element in the force buffer: W, Q (20).
@@ -50,6 +51,11 @@ pub struct Assembler {
     scatter: Vec<[u32; ELEMENT_DOFS * ELEMENT_DOFS]>,
     /// Threads evaluating elements (1: the calling thread alone).
     threads: usize,
+    /// The `threads − 1` helper threads (None for one thread). The calling thread takes part
+    /// (`in_place_scope`), so it must not itself be a worker of another rayon pool with queued
+    /// jobs: it would run them while it waits. The study runner therefore solves cases on
+    /// plain threads when cases are threaded.
+    pool: Option<std::sync::Arc<rayon::ThreadPool>>,
     scratch: Scratch,
 }
 
@@ -103,12 +109,19 @@ impl Assembler {
                 map
             })
             .collect();
-        Assembler { n, col_ptr, row_idx, scatter, threads: 1, scratch: Scratch::default() }
+        Assembler { n, col_ptr, row_idx, scatter, threads: 1, pool: None, scratch: Scratch::default() }
     }
 
-    /// Evaluate elements on `threads` scoped threads (≥ 1; results do not depend on it).
-    pub fn set_threads(&mut self, threads: usize) {
+    /// Evaluate elements on `threads` threads (≥ 1; results do not depend on it): the caller
+    /// and a pool of `threads − 1` helpers, started here once.
+    pub fn set_threads(&mut self, threads: usize) -> Result<(), rayon::ThreadPoolBuildError> {
         self.threads = threads.max(1);
+        self.pool = if self.threads > 1 {
+            Some(std::sync::Arc::new(rayon::ThreadPoolBuilder::new().num_threads(self.threads - 1).thread_name(|i| format!("wrinkle-element-{i}")).build()?))
+        } else {
+            None
+        };
+        Ok(())
     }
 
     /// Threads evaluating elements.
@@ -180,9 +193,9 @@ impl Assembler {
         energy
     }
 
-    /// Threads are used only with at least `MIN_ELEMENTS_PER_THREAD` elements each: starting
-    /// a thread costs 50–70 µs on the 2-core machines measured (a force pass over 3040 elements
-    /// takes about 0.7 ms), so smaller models run on the calling thread.
+    /// Helpers are used only with at least `MIN_ELEMENTS_PER_THREAD` elements each: handing
+    /// work to a sleeping helper costs microseconds to tens of microseconds, a force pass over
+    /// 1024 elements about 0.25 ms, so smaller models run on the calling thread alone.
     fn threaded_pays(&self, model: &Model) -> bool {
         self.threads > 1 && model.elements.len() >= MIN_ELEMENTS_PER_THREAD * self.threads
     }
@@ -192,6 +205,7 @@ impl Assembler {
     /// scratch buffer (`stride` values per element: W, Q, then K row-major when wanted), then
     /// scattered in element order.
     fn threaded(&self, model: &Model, state: &State, batch: usize, stride: usize, q_nodal: &mut [f64], mut k_values: Option<&mut [f64]>) -> f64 {
+        let pool = self.pool.as_deref().expect("set_threads builds the pool for threads > 1");
         let mut buf = self.scratch.0.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
         let elements = &model.elements;
         buf.resize(batch.min(elements.len()) * stride, 0.0);
@@ -214,12 +228,12 @@ impl Assembler {
                     }
                 }
             };
-            // Spawned threads take all ranges but the first, which the calling thread does.
-            std::thread::scope(|scope| {
-                let mut ranges = block.chunks(per_thread).zip(out.chunks_mut(per_thread * stride));
-                let first = ranges.next();
+            // The helpers take all ranges but the first, which the calling thread does.
+            let mut ranges = block.chunks(per_thread).zip(out.chunks_mut(per_thread * stride));
+            let first = ranges.next();
+            pool.in_place_scope(|scope| {
                 for (els, vals) in ranges {
-                    scope.spawn(move || evaluate(els, vals));
+                    scope.spawn(move |_| evaluate(els, vals));
                 }
                 if let Some((els, vals)) = first {
                     evaluate(els, vals);
@@ -308,8 +322,8 @@ mod tests {
     /// bit-identical (not merely close) for any thread count, across batch boundaries.
     #[test]
     fn threaded_assembly_is_bit_identical_to_sequential() {
-        // 130 × 96 = 12 480 elements: threads start for up to 3 threads, across batches.
-        let m = Membrane { nx: 130, ny: 96, ..Membrane::shear() };
+        // 64 × 48 = 3072 elements: helpers used for up to 3 threads, across tangent batches.
+        let m = Membrane { nx: 64, ny: 48, ..Membrane::shear() };
         let (model, mut state) = m.build().unwrap();
         // A strained, rotated state: the homogeneous shear plus a turn of every free triad.
         let n = model.dofs.n_free();
@@ -318,16 +332,16 @@ mod tests {
         let nodal = model.dofs.n_nodes() * DOFS_PER_NODE;
         let mut asm = Assembler::new(&model);
         assert!(model.elements.len() > TANGENT_BATCH);
-        asm.set_threads(3);
+        asm.set_threads(3).unwrap();
         assert!(asm.threaded_pays(&model));
-        asm.set_threads(1);
+        asm.set_threads(1).unwrap();
         let (mut q1, mut k1) = (vec![0.0; nodal], vec![0.0; asm.nnz()]);
         let w1 = asm.tangent(&model, &state, &mut q1, &mut k1);
         let mut f1 = vec![0.0; nodal];
         let v1 = asm.internal_force(&model, &state, &mut f1);
         assert!(w1 > 0.0 && q1.iter().any(|&x| x != 0.0));
         for threads in [2, 3] {
-            asm.set_threads(threads);
+            asm.set_threads(threads).unwrap();
             let (mut q, mut k) = (vec![0.0; nodal], vec![0.0; asm.nnz()]);
             let w = asm.tangent(&model, &state, &mut q, &mut k);
             let mut f = vec![0.0; nodal];

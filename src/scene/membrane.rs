@@ -61,6 +61,22 @@ impl Membrane {
         Membrane { loading: Loading::Tension, lx: 380.0, ly: 200.0, thickness: 0.025, material: KAPTON, nx: 152, ny: 80, delta: 25.0, imperfection: Imperfection::default() }
     }
 
+    /// The mesh a study gets when it names none (elements along x, y): the coarsest mesh whose
+    /// wavelength and max |w| lie within 5 % of the finest mesh run (issue 5's rule; evidence
+    /// in the README, "Which mesh the membranes need", `studies/mesh-*.toml`).
+    /// - tension: 1.25 mm (304 × 160): wavelength +4.2 %, max |w| −3.6 % against 0.625 mm;
+    ///   2.5 mm (the paper's 152 × 80) is +33 % and +24 % off.
+    /// - shear: no mesh up to 1 mm is within 5 % of the next finer one (1 mm against 2 mm:
+    ///   wavelength −23 %, max |w| −6.4 %), so the default is the finest run, 1 mm
+    ///   (380 × 128), and even it is not shown converged. The paper's 95 × 32 stays what
+    ///   `Membrane::shear()` builds and what `studies/paper-shear.toml` names.
+    pub fn default_mesh(loading: Loading) -> (usize, usize) {
+        match loading {
+            Loading::Shear => (380, 128),
+            Loading::Tension => (304, 160),
+        }
+    }
+
     /// Build the model (prescribed displacements at λ = 1 are the full δ) and the start state.
     pub fn build(&self) -> Result<(Model, State), ModelError> {
         if !(self.lx > 0.0 && self.ly > 0.0 && self.lx.is_finite() && self.ly.is_finite()) {

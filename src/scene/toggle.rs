@@ -103,16 +103,16 @@ pub struct TogglePoint {
 
 impl ToggleModel {
     /// Solve each load from the unloaded state (the paper's Table 2).
-    pub fn from_rest(&self, settings: &crate::solver::SolverSettings, loads: &[f64]) -> Result<Vec<TogglePoint>, crate::solver::FactorError> {
+    pub fn from_rest(&self, settings: &crate::solver::SolverSettings, loads: &[f64]) -> Result<Vec<TogglePoint>, crate::solver::SolverError> {
         self.walk(settings, loads, false)
     }
 
     /// Walk the loads in order, each warm-started from the previous state (load-path mode).
-    pub fn load_path(&self, settings: &crate::solver::SolverSettings, loads: &[f64]) -> Result<Vec<TogglePoint>, crate::solver::FactorError> {
+    pub fn load_path(&self, settings: &crate::solver::SolverSettings, loads: &[f64]) -> Result<Vec<TogglePoint>, crate::solver::SolverError> {
         self.walk(settings, loads, true)
     }
 
-    fn walk(&self, settings: &crate::solver::SolverSettings, loads: &[f64], warm: bool) -> Result<Vec<TogglePoint>, crate::solver::FactorError> {
+    fn walk(&self, settings: &crate::solver::SolverSettings, loads: &[f64], warm: bool) -> Result<Vec<TogglePoint>, crate::solver::SolverError> {
         let mut s = State::reference(&self.model);
         loads
             .iter()

@@ -20,12 +20,28 @@ use crate::model::state::State;
 use crate::model::Model;
 use dr::{Damping, DrExit, DynamicRelaxation, Tolerances};
 
+/// Why a solver could not be set up (non-convergence is not an error: see `Outcome`).
+#[derive(Debug, thiserror::Error)]
+pub enum SolverError {
+    /// The symbolic analysis of the tangent's pattern failed.
+    #[error(transparent)]
+    Factor(#[from] FactorError),
+    /// The element threads could not be started.
+    #[error("could not start {threads} element threads: {message}")]
+    Threads {
+        /// Threads asked for.
+        threads: usize,
+        /// The operating system's reason.
+        message: String,
+    },
+}
+
 /// Solve at load factor λ from `state` (updated in place) with the method of `settings`.
 /// The final state's tangent is factorized once more so the report carries its inertia.
-pub fn solve(model: &Model, settings: &SolverSettings, state: &mut State, load_factor: f64) -> Result<SolveReport, FactorError> {
+pub fn solve(model: &Model, settings: &SolverSettings, state: &mut State, load_factor: f64) -> Result<SolveReport, SolverError> {
     let t0 = std::time::Instant::now();
     let mut newton = Newton::new(model, NewtonSettings { r_tol: settings.r_tol, max_iter: settings.nr_max_iter })?;
-    newton.assembler.set_threads(settings.threads);
+    newton.assembler.set_threads(settings.threads).map_err(|e| SolverError::Threads { threads: settings.threads, message: e.to_string() })?;
     let mut report = SolveReport::new();
     match settings.method {
         Method::Hybrid => hybrid::solve(model, settings, &mut newton, state, load_factor, &mut report),

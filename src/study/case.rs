@@ -145,6 +145,9 @@ pub enum CaseError {
     /// Symbolic factorization failed.
     #[error(transparent)]
     Factor(#[from] FactorError),
+    /// The solver could not be set up.
+    #[error(transparent)]
+    Solver(#[from] crate::solver::SolverError),
 }
 
 /// A built scene: model, start state and how to measure it.

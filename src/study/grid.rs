@@ -62,7 +62,8 @@ impl SceneKind {
         }
     }
 
-    /// Paper defaults (design.md §4); the hybrid's initial tolerances per §3.3.
+    /// Paper defaults (design.md §4), except the membranes' mesh (`Membrane::default_mesh`, the
+    /// mesh-convergence rule); the hybrid's initial tolerances per §3.3.
     pub fn defaults(self) -> SceneDefaults {
         match self {
             SceneKind::Toggle => {
@@ -71,7 +72,8 @@ impl SceneKind {
             }
             SceneKind::Shear | SceneKind::Tension => {
                 let m = if self == SceneKind::Shear { Membrane::shear() } else { Membrane::tension() };
-                SceneDefaults { nx: m.nx as u64, ny: m.ny as u64, thickness: m.thickness, youngs_modulus: m.material.youngs_modulus, poisson_ratio: m.material.poisson_ratio, load: m.delta, amplitude: 0.1, seed: 1, method: Method::Hybrid, r_tol_initial: 1e-7 }
+                let (nx, ny) = Membrane::default_mesh(m.loading);
+                SceneDefaults { nx: nx as u64, ny: ny as u64, thickness: m.thickness, youngs_modulus: m.material.youngs_modulus, poisson_ratio: m.material.poisson_ratio, load: m.delta, amplitude: 0.1, seed: 1, method: Method::Hybrid, r_tol_initial: 1e-7 }
             }
         }
     }

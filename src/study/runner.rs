@@ -168,51 +168,66 @@ pub fn run(study: &Study, opts: &RunOptions) -> Result<RunStats, StudyError> {
             running.load(Ordering::Relaxed)
         ))
     };
-    pool.install(|| {
-        todo.par_iter().for_each(|case| {
-            running.fetch_add(1, Ordering::Relaxed);
-            if let Some(b) = &bar {
-                status(b);
-            }
-            let (mut result, err) = if opts.threads_per_case > 1 {
-                let mut threaded = (*case).clone();
-                threaded.solver.threads = opts.threads_per_case;
-                run_case(&threaded, study.output.section_at)
-            } else {
-                run_case(case, study.output.section_at)
-            };
-            if let Some(e) = &err {
-                setup.fetch_add(1, Ordering::Relaxed);
-                result.summary.outcome = "setup_failed".into();
-                if !opts.quiet {
-                    let line = format!("case {}: set-up failed: {e}", case.id);
-                    match &bar {
-                        Some(b) => b.println(line),
-                        None => eprintln!("{line}"),
-                    }
-                }
-            }
-            if let Err(e) = write_case(study, &opts.out, case, &mut result) {
-                write_errors.lock().expect("no panics while holding the lock").push(e);
-            }
-            running.fetch_sub(1, Ordering::Relaxed);
-            let k = done.fetch_add(1, Ordering::Relaxed) + 1;
-            if !result.summary.converged {
-                failed.fetch_add(1, Ordering::Relaxed);
-            }
+    let process = |case: &&Case| {
+        running.fetch_add(1, Ordering::Relaxed);
+        if let Some(b) = &bar {
+            status(b);
+        }
+        let (mut result, err) = if opts.threads_per_case > 1 {
+            let mut threaded = (*case).clone();
+            threaded.solver.threads = opts.threads_per_case;
+            run_case(&threaded, study.output.section_at)
+        } else {
+            run_case(case, study.output.section_at)
+    };
+    if let Some(e) = &err {
+        setup.fetch_add(1, Ordering::Relaxed);
+        result.summary.outcome = "setup_failed".into();
+        if !opts.quiet {
+            let line = format!("case {}: set-up failed: {e}", case.id);
             match &bar {
-                Some(b) => {
-                    b.inc(1);
-                    status(b);
-                }
-                None if !opts.quiet => {
-                    let s = &result.summary;
-                    eprintln!("[{k}/{total}] {} {} ({} DR steps, {} NR iterations, {:.2} s)", s.case_id, s.outcome, s.dr_steps, s.nr_iterations, s.wall_s);
-                }
-                None => {}
+                Some(b) => b.println(line),
+                None => eprintln!("{line}"),
             }
-        })
-    });
+        }
+    }
+    if let Err(e) = write_case(study, &opts.out, case, &mut result) {
+        write_errors.lock().expect("no panics while holding the lock").push(e);
+    }
+    running.fetch_sub(1, Ordering::Relaxed);
+    let k = done.fetch_add(1, Ordering::Relaxed) + 1;
+    if !result.summary.converged {
+        failed.fetch_add(1, Ordering::Relaxed);
+    }
+    match &bar {
+        Some(b) => {
+            b.inc(1);
+            status(b);
+        }
+        None if !opts.quiet => {
+            let s = &result.summary;
+            eprintln!("[{k}/{total}] {} {} ({} DR steps, {} NR iterations, {:.2} s)", s.case_id, s.outcome, s.dr_steps, s.nr_iterations, s.wall_s);
+        }
+        None => {}
+    }
+    };
+    if opts.threads_per_case > 1 {
+        // Threaded cases hand element work to their own pools and take part in it; on a rayon
+        // worker they would run other queued cases while waiting (and stall their own), so
+        // they are solved on plain threads pulling from a shared index.
+        let next = AtomicUsize::new(0);
+        std::thread::scope(|scope| {
+            for _ in 0..opts.jobs.max(1).min(todo.len().max(1)) {
+                scope.spawn(|| loop {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(case) = todo.get(i) else { break };
+                    process(case);
+                });
+            }
+        });
+    } else {
+        pool.install(|| todo.par_iter().for_each(process));
+    }
     if let Some(b) = &bar {
         b.finish();
     }
