@@ -21,10 +21,10 @@ enum Command {
         /// Output folder [default: outputs/<study name>].
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Cases solved in parallel [default: available cores].
+        /// Cases solved in parallel [default: available cores / threads per case, at least 1].
         #[arg(long)]
         jobs: Option<usize>,
-        /// Threads evaluating elements inside each case [default: 1]. For studies with fewer
+        /// Threads evaluating elements inside each case. For studies with fewer
         /// cases than cores; results are bit-identical for any value, only wall_s changes.
         #[arg(long, default_value_t = 1)]
         threads_per_case: usize,
@@ -104,7 +104,11 @@ fn main() -> ExitCode {
             if threads_per_case == 0 {
                 return fail("--threads-per-case must be >= 1");
             }
-            let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+            let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+            let jobs = jobs.unwrap_or((cores / threads_per_case).max(1));
+            if jobs * threads_per_case > cores && !quiet {
+                eprintln!("note: --jobs {jobs} × --threads-per-case {threads_per_case} threads on {cores} cores: they will share cores (wall_s grows, results do not change)");
+            }
             let out = out.unwrap_or_else(|| PathBuf::from("outputs").join(&s.name));
             let opts = RunOptions { out: out.clone(), jobs, threads_per_case, resume, shard, quiet };
             match study::run(&s, &opts) {

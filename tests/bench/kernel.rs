@@ -62,6 +62,11 @@ fn kernels(c: &mut Criterion) {
     g.throughput(Throughput::Elements(n_el));
     g.bench_function(BenchmarkId::new("internal_force", n_el), |b| b.iter(|| black_box(asm.internal_force(&model, &state, &mut q))));
     g.bench_function(BenchmarkId::new("tangent_assembly", n_el), |b| b.iter(|| black_box(asm.tangent(&model, &state, &mut q, &mut k))));
+    // The same passes on the calling thread plus one helper (`--threads-per-case 2`).
+    let mut asm2 = asm.clone();
+    asm2.set_threads(2).unwrap();
+    g.bench_function(BenchmarkId::new("internal_force_2_threads", n_el), |b| b.iter(|| black_box(asm2.internal_force(&model, &state, &mut q))));
+    g.bench_function(BenchmarkId::new("tangent_assembly_2_threads", n_el), |b| b.iter(|| black_box(asm2.tangent(&model, &state, &mut q, &mut k))));
     asm.tangent(&model, &state, &mut q, &mut k);
     let mut ldlt = SparseLdlt::new(&asm).unwrap();
     let rhs: Vec<f64> = (0..asm.n()).map(|i| (i as f64).sin()).collect();
