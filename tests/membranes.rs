@@ -24,15 +24,20 @@ fn run(m: &Membrane, method: Method, line: SectionLine) -> Run {
     Run { report, profile, max_w }
 }
 
-/// Whether the hybrid is required to need fewer residual evaluations than kinetic DR.
+/// What the hybrid and kinetic final states must share when they reach the same equilibrium.
 #[derive(PartialEq)]
-enum Cost {
-    HybridCheaper,
-    /// Not met in tension (see the tension test): recorded, not asserted.
-    Recorded,
+enum Agreement {
+    /// Sections within 1 % of max |w|.
+    Sections,
+    /// Finding (tension): the wrinkled sheet has a soft mode (smallest pivot ~1e-8 of the
+    /// diagonal) that R ≤ 1e-10 does not pin down, and Newton cannot polish past R ~ 1e-13, so
+    /// the two states differ along it (sections by ~25 % of max |w| at 76 × 40) at the same
+    /// energy (to 5e-9) and inertia. Asserted instead: the wrinkle metrics the study reports
+    /// (crest count equal, wavelength and max |w| within 5 %); the section difference is printed.
+    WrinkleMetrics,
 }
 
-fn check(name: &str, m: Membrane, line: SectionLine, cost: Cost) {
+fn check(name: &str, m: Membrane, line: SectionLine, agreement: Agreement) {
     let amplitude = m.imperfection.amplitude * m.thickness;
     let h = run(&m, Method::Hybrid, line);
     let k = run(&m, Method::Kinetic, line);
@@ -55,29 +60,34 @@ fn check(name: &str, m: Membrane, line: SectionLine, cost: Cost) {
     if same_equilibrium {
         let dev = h.profile.iter().zip(&k.profile).map(|(a, b)| (a.1 - b.1).abs()).fold(0.0, f64::max);
         eprintln!("{name}: sections differ by {:.3} % of max|w|", 100.0 * dev / k.max_w);
-        assert!(dev <= 0.01 * k.max_w, "{name}: sections must agree within 1 % of max|w|");
+        if agreement == Agreement::Sections {
+            assert!(dev <= 0.01 * k.max_w, "{name}: sections must agree within 1 % of max|w|");
+        } else {
+            let ((ch, wh), (ck, wk)) = (count_and_wavelength(&h.profile), count_and_wavelength(&k.profile));
+            assert_eq!(ch, ck, "{name}: crest counts");
+            let (wh, wk) = (wh.expect("hybrid wavelength"), wk.expect("kinetic wavelength"));
+            assert!((wh - wk).abs() <= 0.05 * wk, "{name}: wavelengths {wh} vs {wk} mm");
+            assert!((h.max_w - k.max_w).abs() <= 0.05 * k.max_w, "{name}: max|w| {} vs {} mm", h.max_w, k.max_w);
+        }
     } else {
         eprintln!("{name}: FINDING — hybrid and kinetic reached different equilibria from the same seed");
     }
     eprintln!("{name}: residual evaluations hybrid {} vs kinetic {}; hybrid switches {:?}", h.report.residual_evals, k.report.residual_evals, h.report.switches.iter().map(|s| s.reason.name()).collect::<Vec<_>>());
-    if cost == Cost::HybridCheaper {
-        assert!(h.report.residual_evals < k.report.residual_evals, "{name}: hybrid {} vs kinetic {} residual evaluations", h.report.residual_evals, k.report.residual_evals);
-    }
+    assert!(h.report.residual_evals < k.report.residual_evals, "{name}: hybrid {} vs kinetic {} residual evaluations", h.report.residual_evals, k.report.residual_evals);
     // Either way the hybrid must not stop on an unstable equilibrium.
     assert_eq!(h.report.final_inertia.map(|i| i.negative), Some(0), "{name}: hybrid final state is stable");
 }
 
 #[test]
 fn a_coarse_sheared_sheet_wrinkles_and_the_methods_agree() {
-    check("shear 10 mm", Membrane { nx: 38, ny: 13, ..Membrane::shear() }, SectionLine::AtY(64.0), Cost::HybridCheaper);
+    check("shear 10 mm", Membrane { nx: 38, ny: 13, ..Membrane::shear() }, SectionLine::AtY(64.0), Agreement::Sections);
 }
 
-/// Finding (not met): in tension the residual measure (eq 7, scaled by the reactions) is
-/// dominated by the in-plane forces, so the hybrid's loose tolerance holds before the wrinkles
-/// have grown; Newton then converges to the flat, unstable equilibrium, the hybrid rejects it
-/// (negative pivots) and DR does the rest. The hybrid costs kinetic DR plus its rejected Newton
-/// attempts (measured: 2146 vs 2137 residual evaluations at this mesh).
+/// In tension DR first creeps to the flat, unstable equilibrium, where the loose tolerances
+/// hold; the hybrid's stability gate (`SolverSettings::stability_gate`) keeps Newton from
+/// starting there again, which is what makes it cheaper than kinetic DR here (measured 1485
+/// against 2137 residual evaluations; 2146 without the gate).
 #[test]
 fn a_coarse_stretched_sheet_wrinkles_and_the_methods_agree() {
-    check("tension 5 mm", Membrane { nx: 76, ny: 40, ..Membrane::tension() }, SectionLine::AtX(190.0), Cost::Recorded);
+    check("tension 5 mm", Membrane { nx: 76, ny: 40, ..Membrane::tension() }, SectionLine::AtX(190.0), Agreement::WrinkleMetrics);
 }

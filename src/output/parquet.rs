@@ -37,6 +37,7 @@ pub fn summary_frame(rows: &[SummaryRow]) -> PolarsResult<DataFrame> {
         col!("nr_iterations", |r: &SummaryRow| r.nr_iterations),
         col!("residual_evals", |r: &SummaryRow| r.residual_evals),
         col!("factorizations", |r: &SummaryRow| r.factorizations),
+        col!("gate_checks", |r: &SummaryRow| r.gate_checks),
         col!("switches", |r: &SummaryRow| r.switches),
         col!("negative_pivots", |r: &SummaryRow| r.negative_pivots),
         col!("residual", |r: &SummaryRow| r.residual),

@@ -17,6 +17,15 @@
 //! out-of-plane instability has grown wrinkles, and Newton then finds the flat, unstable
 //! equilibrium. Once the DR tolerances have shrunk to the final ones the state is accepted as
 //! it is (and reported as unstable).
+//!
+//! Extension (`stability_gate`, on by default): once Newton has left for an unstable branch
+//! (det K changed sign) or converged to an unstable equilibrium, met tolerances alone no
+//! longer start Newton: the DR state's tangent must also be positive definite. In tension DR
+//! first creeps to the flat, unstable equilibrium (R falls below 1e-9 there, 14 negative
+//! pivots at the 76 × 40 mesh) and only then do the wrinkles grow; Newton started from there
+//! returns to the flat state however tight the tolerances. The check (one tangent, one LDLᵀ)
+//! is repeated every `mass.rebuild_interval` DR steps while the tolerances hold. Cases whose
+//! Newton phases never fail this way (the sheared sheet) are unchanged.
 
 use super::dr::{Damping, DrExit, DynamicRelaxation, Tolerances};
 use super::newton::Newton;
@@ -55,6 +64,8 @@ pub fn tightened(tol: Tolerances, alpha: f64, beta: f64) -> Tolerances {
 pub fn solve(model: &Model, settings: &SolverSettings, newton: &mut Newton, state: &mut State, load_factor: f64, report: &mut SolveReport) {
     let mut dr = DynamicRelaxation::new(model, &newton.assembler, Damping::Kinetic, settings.mass, settings.history_stride);
     let mut tol = Tolerances { r_tol: settings.r_tol_initial, u_tol: settings.u_tol_initial };
+    let mut stability_gate = false;
+    let gate_interval = settings.mass.rebuild_interval.max(1);
     loop {
         let budget = settings.max_steps.saturating_sub(report.dr_steps);
         match dr.run(model, &newton.assembler, state, load_factor, tol, budget, report) {
@@ -72,6 +83,28 @@ pub fn solve(model: &Model, settings: &SolverSettings, newton: &mut Newton, stat
             // DR alone reached the final tolerance (tolerances tightened that far).
             report.outcome = Outcome::Converged;
             return;
+        }
+        if stability_gate && tol.r_tol > settings.r_tol {
+            // Stability gate (see the module note): Newton only from a DR state whose tangent
+            // is positive definite; otherwise `gate_interval` more DR steps, then check again.
+            let a = newton.assemble(model, state, load_factor);
+            report.residual_evals += 1;
+            report.tangent_evals += 1;
+            report.factorizations += 1;
+            report.gate_checks += 1;
+            if newton.factor().map_or(true, |i| i.negative > 0) || !a.residual.is_finite() {
+                let budget = settings.max_steps.saturating_sub(report.dr_steps);
+                if budget == 0 {
+                    report.outcome = Outcome::StepBudget;
+                    return;
+                }
+                let free_run = Tolerances { r_tol: 0.0, u_tol: 0.0 };
+                if dr.run(model, &newton.assembler, state, load_factor, free_run, gate_interval.min(budget), report) == DrExit::Diverged {
+                    report.outcome = Outcome::Diverged;
+                    return;
+                }
+                continue;
+            }
         }
         let step = report.dr_steps + report.nr_iterations;
         report.switches.push(Switch { step, to: Phase::Nr, reason: SwitchReason::TolerancesMet, r_tol: tol.r_tol, u_tol: tol.u_tol });
@@ -130,6 +163,9 @@ pub fn solve(model: &Model, settings: &SolverSettings, newton: &mut Newton, stat
                 break SwitchReason::Diverged;
             }
         };
+        if settings.stability_gate && matches!(reason, SwitchReason::UnstableEquilibrium | SwitchReason::DetSignChange) {
+            stability_gate = true;
+        }
         *state = start;
         dr.set_velocity(&start_velocity);
         tol = tightened(tol, settings.alpha, settings.beta);

@@ -140,6 +140,9 @@ pub struct SolveReport {
     pub nr_iterations: usize,
     /// LDLᵀ factorizations.
     pub factorizations: usize,
+    /// Hybrid: stability-gate checks of DR states (each one tangent and one factorization,
+    /// included in `tangent_evals` and `factorizations`).
+    pub gate_checks: usize,
     /// Phase switches (hybrid only).
     pub switches: Vec<Switch>,
     /// Wall time, s.
@@ -166,6 +169,7 @@ impl SolveReport {
             dr_steps: 0,
             nr_iterations: 0,
             factorizations: 0,
+            gate_checks: 0,
             switches: Vec::new(),
             wall_s: 0.0,
             history: Vec::new(),

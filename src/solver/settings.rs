@@ -79,6 +79,10 @@ pub struct SolverSettings {
     /// Hybrid: when Newton converges to a state whose tangent has negative pivots, go back to
     /// DR (with tightened tolerances) instead of stopping at an unstable equilibrium.
     pub reject_unstable: bool,
+    /// Hybrid, once a Newton phase ended on a det K sign change or an unstable equilibrium:
+    /// Newton restarts only from DR states whose tangent is positive definite (checked every
+    /// `mass.rebuild_interval` DR steps while the tolerances hold; `hybrid` module note).
+    pub stability_gate: bool,
     /// Threads evaluating elements inside this one solve (1: the calling thread). A run
     /// property, not a case parameter: results are bit-identical for any value.
     pub threads: usize,
@@ -103,6 +107,7 @@ impl Default for SolverSettings {
             mass: MassSettings::default(),
             history_stride: 1,
             reject_unstable: true,
+            stability_gate: true,
             threads: 1,
             line_search: false,
         }

@@ -84,6 +84,8 @@ pub struct SummaryRow {
     pub threads: u64,
     /// LDLᵀ factorizations.
     pub factorizations: u64,
+    /// Hybrid: stability-gate checks (included in `factorizations`).
+    pub gate_checks: u64,
     /// Phase switches of the hybrid.
     pub switches: u64,
     /// Negative pivots of the final tangent (null when it could not be factorized).
@@ -234,6 +236,7 @@ fn base_row(case: &Case) -> SummaryRow {
         threads: 1,
         line_search: case.solver.line_search,
         factorizations: 0,
+        gate_checks: 0,
         switches: 0,
         negative_pivots: None,
         residual: f64::NAN,
@@ -289,6 +292,7 @@ pub fn run_case(case: &Case, section_at: Option<f64>) -> (CaseResult, Option<Cas
     row.tangent_evals = report.tangent_evals as u64;
     row.threads = case.solver.threads as u64;
     row.factorizations = report.factorizations as u64;
+    row.gate_checks = report.gate_checks as u64;
     row.switches = report.switches.len() as u64;
     row.negative_pivots = report.final_inertia.map(|i| i.negative as u64);
     row.residual = report.residual;
