@@ -64,8 +64,10 @@ impl Membrane {
     /// The mesh a study gets when it names none (elements along x, y): the coarsest mesh whose
     /// wavelength and max |w| lie within 5 % of the finest mesh run (issue 5's rule; evidence
     /// in the README, "Which mesh the membranes need", `studies/mesh-*.toml`).
-    /// - tension: 1.25 mm (304 × 160): wavelength +4.2 %, max |w| −3.6 % against 0.625 mm;
-    ///   2.5 mm (the paper's 152 × 80) is +33 % and +24 % off.
+    /// - tension: no mesh up to 0.625 mm is within 5 % of it (wrinkle 0.2.0: 1.25 mm is
+    ///   +11.3 % in wavelength, the paper's 2.5 mm +29.9 %), so the default is the finest
+    ///   run, 0.625 mm (608 × 320). At 1.25 mm the sheet has equilibria 11 % apart in
+    ///   wavelength (27 and 30 crests), more than the rule's 5 %.
     /// - shear: no mesh up to 1 mm is within 5 % of the next finer one (1 mm against 2 mm:
     ///   wavelength −23 %, max |w| −6.4 %), so the default is the finest run, 1 mm
     ///   (380 × 128), and even it is not shown converged. The paper's 95 × 32 stays what
@@ -73,7 +75,7 @@ impl Membrane {
     pub fn default_mesh(loading: Loading) -> (usize, usize) {
         match loading {
             Loading::Shear => (380, 128),
-            Loading::Tension => (304, 160),
+            Loading::Tension => (608, 320),
         }
     }
 
