@@ -68,13 +68,13 @@ impl Membrane {
     ///   +11.3 % in wavelength, the paper's 2.5 mm +29.9 %), so the default is the finest
     ///   run, 0.625 mm (608 × 320). At 1.25 mm the sheet has equilibria 11 % apart in
     ///   wavelength (27 and 30 crests), more than the rule's 5 %.
-    /// - shear: no mesh up to 1 mm is within 5 % of the next finer one (1 mm against 2 mm:
-    ///   wavelength −23 %, max |w| −6.4 %), so the default is the finest run, 1 mm
-    ///   (380 × 128), and even it is not shown converged. The paper's 95 × 32 stays what
-    ///   `Membrane::shear()` builds and what `studies/paper-shear.toml` names.
+    /// - shear: no mesh up to 0.5 mm is within 5 % of it in wavelength (1 mm: +27 %), so
+    ///   the default is the finest run, 0.5 mm (760 × 256; about 1.5 h per case here), and
+    ///   even it is not shown converged. The paper's 95 × 32 stays what `Membrane::shear()`
+    ///   builds and what `studies/paper-shear.toml` names.
     pub fn default_mesh(loading: Loading) -> (usize, usize) {
         match loading {
-            Loading::Shear => (380, 128),
+            Loading::Shear => (760, 256),
             Loading::Tension => (608, 320),
         }
     }
