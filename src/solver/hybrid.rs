@@ -31,6 +31,7 @@ use super::dr::{Damping, DrExit, DynamicRelaxation, Tolerances};
 use super::newton::Newton;
 use super::report::{HistoryRow, Outcome, Phase, SolveReport, Switch, SwitchReason};
 use super::settings::SolverSettings;
+use super::factorized_tangent;
 use crate::model::state::State;
 use crate::model::Model;
 
@@ -87,12 +88,9 @@ pub fn solve(model: &Model, settings: &SolverSettings, newton: &mut Newton, stat
         if stability_gate && tol.r_tol > settings.r_tol {
             // Stability gate (see the module note): Newton only from a DR state whose tangent
             // is positive definite; otherwise `gate_interval` more DR steps, then check again.
-            let a = newton.assemble(model, state, load_factor);
-            report.residual_evals += 1;
-            report.tangent_evals += 1;
-            report.factorizations += 1;
             report.gate_checks += 1;
-            if newton.factor().map_or(true, |i| i.negative > 0) || !a.residual.is_finite() {
+            let (_, inertia) = factorized_tangent(newton, model, state, load_factor, report);
+            if !matches!(inertia, Some(Ok(i)) if i.negative == 0) {
                 let budget = settings.max_steps.saturating_sub(report.dr_steps);
                 if budget == 0 {
                     report.outcome = Outcome::StepBudget;
@@ -113,18 +111,13 @@ pub fn solve(model: &Model, settings: &SolverSettings, newton: &mut Newton, stat
         let mut previous_sign = None;
         let mut iteration = 0;
         let reason = loop {
-            let a = newton.assemble(model, state, load_factor);
-            report.residual_evals += 1;
-            report.tangent_evals += 1;
+            let (a, inertia) = factorized_tangent(newton, model, state, load_factor, report);
             report.residual = a.residual;
             report.strain_energy = a.energy;
-            if !a.residual.is_finite() || !a.energy.is_finite() {
-                break SwitchReason::Diverged;
-            }
-            report.factorizations += 1;
-            let inertia = match newton.factor() {
-                Ok(i) => i,
-                Err(_) => break SwitchReason::FactorizationFailed,
+            let inertia = match inertia {
+                None => break SwitchReason::Diverged,
+                Some(Err(_)) => break SwitchReason::FactorizationFailed,
+                Some(Ok(i)) => i,
             };
             if a.residual <= settings.r_tol {
                 if settings.reject_unstable && inertia.negative > 0 && tol.r_tol > settings.r_tol {

@@ -50,15 +50,25 @@ pub fn solve(model: &Model, settings: &SolverSettings, state: &mut State, load_f
         Method::Newton => load_control(settings, &mut newton, model, state, load_factor, &mut report),
     }
     if report.converged() && report.final_inertia.is_none() {
-        let a = newton.assemble(model, state, load_factor);
-        report.tangent_evals += 1;
-        report.residual_evals += 1;
+        let (a, inertia) = factorized_tangent(&mut newton, model, state, load_factor, &mut report);
         report.strain_energy = a.energy;
-        report.factorizations += 1;
-        report.final_inertia = newton.factor().ok();
+        report.final_inertia = inertia.and_then(Result::ok);
     }
     report.wall_s = t0.elapsed().as_secs_f64();
     Ok(report)
+}
+
+/// Assemble K and r at the state and factorize K, counted in the report (one residual and one
+/// tangent evaluation, one factorization). A non-finite R or W is not factorized (None).
+pub(crate) fn factorized_tangent(newton: &mut Newton, model: &Model, state: &State, load_factor: f64, report: &mut SolveReport) -> (newton::Assembled, Option<Result<Inertia, FactorError>>) {
+    let a = newton.assemble(model, state, load_factor);
+    report.residual_evals += 1;
+    report.tangent_evals += 1;
+    if !a.residual.is_finite() || !a.energy.is_finite() {
+        return (a, None);
+    }
+    report.factorizations += 1;
+    (a, Some(newton.factor()))
 }
 
 /// Dynamic relaxation alone to the final tolerances.

@@ -179,37 +179,37 @@ pub fn run(study: &Study, opts: &RunOptions) -> Result<RunStats, StudyError> {
             run_case(&threaded, study.output.section_at)
         } else {
             run_case(case, study.output.section_at)
-    };
-    if let Some(e) = &err {
-        setup.fetch_add(1, Ordering::Relaxed);
-        result.summary.outcome = "setup_failed".into();
-        if !opts.quiet {
-            let line = format!("case {}: set-up failed: {e}", case.id);
-            match &bar {
-                Some(b) => b.println(line),
-                None => eprintln!("{line}"),
+        };
+        if let Some(e) = &err {
+            setup.fetch_add(1, Ordering::Relaxed);
+            result.summary.outcome = "setup_failed".into();
+            if !opts.quiet {
+                let line = format!("case {}: set-up failed: {e}", case.id);
+                match &bar {
+                    Some(b) => b.println(line),
+                    None => eprintln!("{line}"),
+                }
             }
         }
-    }
-    if let Err(e) = write_case(study, &opts.out, case, &mut result) {
-        write_errors.lock().expect("no panics while holding the lock").push(e);
-    }
-    running.fetch_sub(1, Ordering::Relaxed);
-    let k = done.fetch_add(1, Ordering::Relaxed) + 1;
-    if !result.summary.converged {
-        failed.fetch_add(1, Ordering::Relaxed);
-    }
-    match &bar {
-        Some(b) => {
-            b.inc(1);
-            status(b);
+        if let Err(e) = write_case(study, &opts.out, case, &mut result) {
+            write_errors.lock().expect("no panics while holding the lock").push(e);
         }
-        None if !opts.quiet => {
-            let s = &result.summary;
-            eprintln!("[{k}/{total}] {} {} ({} DR steps, {} NR iterations, {:.2} s)", s.case_id, s.outcome, s.dr_steps, s.nr_iterations, s.wall_s);
+        running.fetch_sub(1, Ordering::Relaxed);
+        let k = done.fetch_add(1, Ordering::Relaxed) + 1;
+        if !result.summary.converged {
+            failed.fetch_add(1, Ordering::Relaxed);
         }
-        None => {}
-    }
+        match &bar {
+            Some(b) => {
+                b.inc(1);
+                status(b);
+            }
+            None if !opts.quiet => {
+                let s = &result.summary;
+                eprintln!("[{k}/{total}] {} {} ({} DR steps, {} NR iterations, {:.2} s)", s.case_id, s.outcome, s.dr_steps, s.nr_iterations, s.wall_s);
+            }
+            None => {}
+        }
     };
     if opts.threads_per_case > 1 {
         // Threaded cases hand element work to their own pools and take part in it; on a rayon
