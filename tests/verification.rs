@@ -25,42 +25,42 @@ fn check(rows: Result<Vec<Row>, VerifyError>, expected_rows: usize) {
 
 #[test]
 fn roll_up() {
-    for f in Formulation::ALL {
+    for f in Formulation::SHELLS {
         check(cantilever::roll_up(f), 8);
     }
 }
 
 #[test]
 fn end_shear() {
-    for f in Formulation::ALL {
+    for f in Formulation::SHELLS {
         check(cantilever::end_shear(f), 8);
     }
 }
 
 #[test]
 fn hemisphere_18deg_hole() {
-    for f in Formulation::ALL {
+    for f in Formulation::SHELLS {
         check(hemisphere::sze_hemisphere(f), 8);
     }
 }
 
 #[test]
 fn scordelis_lo() {
-    for f in Formulation::ALL {
+    for f in Formulation::SHELLS {
         check(scordelis_lo::scordelis_lo(f), 1);
     }
 }
 
 #[test]
 fn pinched_hemisphere() {
-    for f in Formulation::ALL {
+    for f in Formulation::SHELLS {
         check(hemisphere::pinched_hemisphere(f), 2);
     }
 }
 
 #[test]
 fn membrane_patch() {
-    for f in Formulation::ALL {
+    for f in Formulation::SHELLS {
         check(patch::membrane_patch(f), 2);
     }
 }
@@ -94,7 +94,7 @@ fn the_roll_up_error_falls_with_the_square_of_the_element_size() {
 #[ignore = "about a minute: the full table for the README"]
 fn corrugation_table() {
     use wrinkle::verify::corrugation::evaluate;
-    for f in Formulation::ALL {
+    for f in Formulation::SHELLS {
         for angle in [0.0, 30.0, 45.0] {
             for n in [14, 28, 56] {
                 let c = evaluate(n, angle, f).unwrap();
@@ -111,7 +111,7 @@ fn corrugation_table() {
 #[test]
 fn corrugation_under_twist() {
     use wrinkle::verify::corrugation::evaluate;
-    for f in Formulation::ALL {
+    for f in Formulation::SHELLS {
         let rows = wrinkle::verify::corrugation::rows(f).unwrap();
         assert_eq!(rows.len(), 4);
         check(Ok(rows.into_iter().filter(|r| r.counts()).collect()), 1);

@@ -9,7 +9,7 @@
 //! order: Q, K and W are bit-identical for any thread count, and so is every solve built on
 //! them.
 
-use crate::element::mitc4::ELEMENT_DOFS;
+use crate::element::mitc4::{Stiffness, ELEMENT_DOFS};
 use crate::element::ElementKinematics;
 use crate::model::dofs::{DOFS_PER_NODE, ROT1, ROT2};
 use crate::model::state::State;
@@ -168,18 +168,23 @@ impl Assembler {
 
     /// Internal force (as `internal_force`) and the tangent's values in this pattern's order.
     pub fn tangent(&self, model: &Model, state: &State, q_nodal: &mut [f64], k_values: &mut [f64]) -> f64 {
+        self.tangent_of(model, state, q_nodal, k_values, Stiffness::Consistent)
+    }
+
+    /// Internal force and a tangent of the given kind (`Stiffness`).
+    pub fn tangent_of(&self, model: &Model, state: &State, q_nodal: &mut [f64], k_values: &mut [f64], kind: Stiffness) -> f64 {
         assert_eq!(k_values.len(), self.nnz(), "tangent value buffer must match the pattern");
         q_nodal.fill(0.0);
         k_values.fill(0.0);
         if self.threaded_pays(model) {
-            return self.threaded(model, state, TANGENT_BATCH, TANGENT_STRIDE, q_nodal, Some(k_values));
+            return self.threaded(model, state, TANGENT_BATCH, TANGENT_STRIDE, q_nodal, Some((k_values, kind)));
         }
         let mut qe = [0.0; ELEMENT_DOFS];
         let mut ke = [[0.0; ELEMENT_DOFS]; ELEMENT_DOFS];
         let mut energy = 0.0;
         for (e, map) in model.elements.iter().zip(&self.scatter) {
             let kin = ElementKinematics::gather(model, state, &e.nodes);
-            energy += e.tangent(&kin, &mut qe, &mut ke);
+            energy += e.tangent_of(&kin, &mut qe, &mut ke, kind);
             scatter_vector(&e.nodes, &qe, q_nodal);
             for i in 0..ELEMENT_DOFS {
                 for j in 0..ELEMENT_DOFS {
@@ -204,7 +209,11 @@ impl Assembler {
     /// elements are split into `threads` contiguous ranges evaluated concurrently into the
     /// scratch buffer (`stride` values per element: W, Q, then K row-major when wanted), then
     /// scattered in element order.
-    fn threaded(&self, model: &Model, state: &State, batch: usize, stride: usize, q_nodal: &mut [f64], mut k_values: Option<&mut [f64]>) -> f64 {
+    fn threaded(&self, model: &Model, state: &State, batch: usize, stride: usize, q_nodal: &mut [f64], k_values: Option<(&mut [f64], Stiffness)>) -> f64 {
+        let (mut k_values, kind) = match k_values {
+            Some((k, kind)) => (Some(k), kind),
+            None => (None, Stiffness::Consistent),
+        };
         let pool = self.pool.as_deref().expect("set_threads builds the pool for threads > 1");
         let mut buf = self.scratch.0.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
         let elements = &model.elements;
@@ -219,7 +228,7 @@ impl Assembler {
                 let mut ke = [[0.0; ELEMENT_DOFS]; ELEMENT_DOFS];
                 for (e, v) in els.iter().zip(vals.chunks_mut(stride)) {
                     let kin = ElementKinematics::gather(model, state, &e.nodes);
-                    v[0] = if with_k { e.tangent(&kin, &mut qe, &mut ke) } else { e.internal_force(&kin, &mut qe) };
+                    v[0] = if with_k { e.tangent_of(&kin, &mut qe, &mut ke, kind) } else { e.internal_force(&kin, &mut qe) };
                     v[1..=ELEMENT_DOFS].copy_from_slice(&qe);
                     if with_k {
                         for (i, row) in ke.iter().enumerate() {

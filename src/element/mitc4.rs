@@ -28,6 +28,7 @@
 //! ∂²dₖ/∂α∂β = 0 (symmetrised second-order term of exp). K is the exact Hessian of the energy
 //! in that chart, hence symmetric.
 
+use super::tension_field::TensionField;
 use super::{ElementKinematics, Formulation};
 use crate::model::section::ShellSection;
 use crate::vec3::{add, axpy, cross, dot, norm, normalize, scale, V3};
@@ -163,6 +164,8 @@ pub struct Mitc4 {
     formulation: Formulation,
     /// `mitc4_notwist`: the reference twist T = X_h·D̄ (`Twist`).
     twist_ref: f64,
+    /// `membrane_tf`: the tension-field law in place of S = C E (no bending, no shear).
+    law: Option<TensionField>,
 }
 
 /// Hourglass weights hₖ = ¼ rₖ sₖ: x_h = Σ hₖ xₖ = ∂²x/∂r∂s, the element's twist vector.
@@ -207,6 +210,20 @@ impl Twist {
         let excess = self.t * self.t - reference * reference;
         [e[0] - c[0] * excess, e[1] - c[1] * excess, e[2] - c[2] * excess]
     }
+}
+
+/// Which tangent `Mitc4::tangent_of` assembles.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Stiffness {
+    /// The consistent tangent ∂Q/∂u (Newton, the stability gate, PTC).
+    Consistent,
+    /// The consistent tangent with the tension field's material part D replaced by the
+    /// elastic (1 + η) C, which bounds it (uᵀDu ≤ uᵀCu for every u; `tension_field`). DR's
+    /// fictitious mass comes from it: a slack region, nearly free of stiffness when the mass
+    /// is built, may tighten to the full elastic stiffness before the next rebuild, and a mass
+    /// from the consistent tangent would then let Δt = 1 diverge. The same as `Consistent`
+    /// for the shells.
+    ElasticBound,
 }
 
 /// Gradient of the element energy with respect to node positions and directors.
@@ -288,12 +305,53 @@ impl Mitc4 {
             tying_ref[p] = dot(a, combine(&sh.n, &d));
         }
         let twist_ref = Twist::at(&x, &d).t;
-        Ok(Mitc4 { nodes, gauss, tying_ref, formulation, twist_ref })
+        let law = formulation.is_tension_field().then(|| TensionField::new(&section.material, h, section.slack_stiffness));
+        if law.is_some() {
+            for gp in gauss.iter_mut() {
+                gp.db = [0.0; 6];
+                gp.ds = [0.0; 3];
+            }
+        }
+        Ok(Mitc4 { nodes, gauss, tying_ref, formulation, twist_ref, law })
     }
 
     /// The formulation of this element.
     pub fn formulation(&self) -> Formulation {
         self.formulation
+    }
+
+    /// The tension-field law (`membrane_tf`), None for the shells.
+    pub fn tension_field(&self) -> Option<&TensionField> {
+        self.law.as_ref()
+    }
+
+    /// The tension-field membrane response at Gauss point g with covariant strain ê: the
+    /// energy h J W(ε), the covariant resultant n = h J Tᵀ S and, when asked, the covariant
+    /// tangent h J Tᵀ D T (packed like `dm`), with ε = T ê.
+    #[inline(always)]
+    fn tension_field_response(law: &TensionField, gp: &GaussData, e: [f64; 3], tangent: bool) -> (f64, [f64; 3], [f64; 6]) {
+        let t = &gp.t;
+        let eps = [0, 1, 2].map(|i| t[i][0] * e[0] + t[i][1] * e[1] + t[i][2] * e[2]);
+        let r = law.response(eps);
+        let hj = law.thickness * gp.area;
+        let n = [0, 1, 2].map(|j| hj * (t[0][j] * r.stress[0] + t[1][j] * r.stress[1] + t[2][j] * r.stress[2]));
+        let mut dm = [0.0; 6];
+        if tangent {
+            let mut full = [[0.0; 3]; 3];
+            for i in 0..3 {
+                for j in 0..3 {
+                    let mut s = 0.0;
+                    for p in 0..3 {
+                        for q in 0..3 {
+                            s += t[p][i] * r.tangent[p][q] * t[q][j];
+                        }
+                    }
+                    full[i][j] = hj * s;
+                }
+            }
+            dm = [full[0][0], full[1][1], full[2][2], full[0][1], full[0][2], full[1][2]];
+        }
+        (hj * r.energy, n, dm)
     }
 
     /// The twist of the current state (`mitc4_notwist` only).
@@ -327,13 +385,23 @@ impl Mitc4 {
             if let Some(tw) = &twist {
                 e = tw.corrected(e, g, self.twist_ref);
             }
-            let n = sym3_mul(&gp.dm, e);
             let m = sym3_mul(&gp.db, k);
+            let q = [gp.ds[0] * gam[0] + gp.ds[2] * gam[1], gp.ds[2] * gam[0] + gp.ds[1] * gam[1]];
+            let n = match &self.law {
+                None => {
+                    let n = sym3_mul(&gp.dm, e);
+                    energy += 0.5 * (dot(e, n) + dot(k, m) + gam[0] * q[0] + gam[1] * q[1]);
+                    n
+                }
+                Some(law) => {
+                    let (w, n, _) = Self::tension_field_response(law, gp, e, false);
+                    energy += w;
+                    n
+                }
+            };
             if twist.is_some() {
                 n_c += dot(n, Twist::weights(g));
             }
-            let q = [gp.ds[0] * gam[0] + gp.ds[2] * gam[1], gp.ds[2] * gam[0] + gp.ds[1] * gam[1]];
-            energy += 0.5 * (dot(e, n) + dot(k, m) + gam[0] * q[0] + gam[1] * q[1]);
             q_t[0] += w[0] * q[0];
             q_t[1] += w[1] * q[0];
             q_t[2] += w[2] * q[1];
@@ -387,7 +455,10 @@ impl Mitc4 {
                 e = tw.corrected(e, g, self.twist_ref);
             }
             let q = [gp.ds[0] * gam[0] + gp.ds[2] * gam[1], gp.ds[2] * gam[0] + gp.ds[1] * gam[1]];
-            parts[0] += 0.5 * dot(e, sym3_mul(&gp.dm, e));
+            parts[0] += match &self.law {
+                None => 0.5 * dot(e, sym3_mul(&gp.dm, e)),
+                Some(law) => Self::tension_field_response(law, gp, e, false).0,
+            };
             parts[1] += 0.5 * dot(k, sym3_mul(&gp.db, k));
             parts[2] += 0.5 * (gam[0] * q[0] + gam[1] * q[1]);
         }
@@ -404,6 +475,11 @@ impl Mitc4 {
 
     /// Internal force and the consistent tangent K = ∂Q/∂(u, α, β) (full 20×20, symmetric).
     pub fn tangent(&self, kin: &ElementKinematics, q: &mut [f64; ELEMENT_DOFS], k: &mut [[f64; ELEMENT_DOFS]; ELEMENT_DOFS]) -> f64 {
+        self.tangent_of(kin, q, k, Stiffness::Consistent)
+    }
+
+    /// Internal force and a tangent of the requested kind.
+    pub fn tangent_of(&self, kin: &ElementKinematics, q: &mut [f64; ELEMENT_DOFS], k: &mut [[f64; ELEMENT_DOFS]; ELEMENT_DOFS], kind: Stiffness) -> f64 {
         let x = &kin.x;
         let d = &kin.d;
         let mut g = DirectorGradient::default();
@@ -453,7 +529,20 @@ impl Mitc4 {
             if let Some(tw) = &twist {
                 e = tw.corrected(e, gi, self.twist_ref);
             }
-            let n = sym3_mul(&gp.dm, e);
+            // The membrane resultant and material stiffness: S = C E, or the tension field's.
+            let (n, dm) = match &self.law {
+                None => (sym3_mul(&gp.dm, e), gp.dm),
+                Some(law) => match kind {
+                    Stiffness::Consistent => {
+                        let (_, n, dm) = Self::tension_field_response(law, gp, e, true);
+                        (n, dm)
+                    }
+                    Stiffness::ElasticBound => {
+                        let (_, n, _) = Self::tension_field_response(law, gp, e, false);
+                        (n, gp.dm.map(|v| (1.0 + law.eta) * v))
+                    }
+                },
+            };
             if twist.is_some() {
                 n_c += dot(n, Twist::weights(gi));
             }
@@ -512,7 +601,7 @@ impl Mitc4 {
             let mut dbb = [[0.0; ELEMENT_DOFS]; 3];
             let mut dbs = [[0.0; ELEMENT_DOFS]; 2];
             for j in 0..ELEMENT_DOFS {
-                let v = sym3_mul(&gp.dm, [bm[0][j], bm[1][j], bm[2][j]]);
+                let v = sym3_mul(&dm, [bm[0][j], bm[1][j], bm[2][j]]);
                 let u = sym3_mul(&gp.db, [bb[0][j], bb[1][j], bb[2][j]]);
                 for r in 0..3 {
                     dbm[r][j] = v[r];

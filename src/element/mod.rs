@@ -1,7 +1,9 @@
-//! Element kernels: the MITC4 shell and the finite-rotation kinematics of its nodal triads.
+//! Element kernels: the MITC4 shell, the finite-rotation kinematics of its nodal triads, and
+//! the tension-field membrane law.
 
 pub mod mitc4;
 pub mod rotation;
+pub mod tension_field;
 
 use crate::model::state::State;
 use crate::param::{checks, InId, Kind, ParamDef, Params, Scope, Value};
@@ -18,16 +20,30 @@ pub enum Formulation {
     /// MITC4 with the squared bilinear twist taken off the membrane strains (`mitc4::Twist`):
     /// an experimental remedy, measured against the corrugation test (README).
     Mitc4NoTwist,
+    /// The MITC4 membrane part alone with the tension-field law (`tension_field`): no bending,
+    /// no transverse shear, no compression. The scenes hold it in its plane (u_z and the
+    /// rotations fixed): the in-plane state of a wrinkled sheet, not its wrinkles.
+    MembraneTf,
 }
+
+/// Default η of the tension-field law, `[element] slack_stiffness`.
+pub const DEFAULT_SLACK_STIFFNESS: f64 = 1e-4;
 
 impl Formulation {
     /// Every formulation; `name` is its study-file spelling.
-    pub const ALL: [Formulation; 2] = [Formulation::Mitc4, Formulation::Mitc4NoTwist];
-    const NAMES: &'static [&'static str] = &["mitc4", "mitc4_notwist"];
+    pub const ALL: [Formulation; 3] = [Formulation::Mitc4, Formulation::Mitc4NoTwist, Formulation::MembraneTf];
+    /// The shell formulations (bending and shear), which the shell benchmarks verify.
+    pub const SHELLS: [Formulation; 2] = [Formulation::Mitc4, Formulation::Mitc4NoTwist];
+    const NAMES: &'static [&'static str] = &["mitc4", "mitc4_notwist", "membrane_tf"];
 
     /// Name in study files and outputs.
     pub fn name(self) -> &'static str {
         Self::NAMES[self as usize]
+    }
+
+    /// The tension-field membrane: in-plane, translations only.
+    pub fn is_tension_field(self) -> bool {
+        self == Formulation::MembraneTf
     }
 
     /// The formulation of a case.
@@ -43,21 +59,51 @@ pub static KIND: ParamDef = ParamDef {
     column: Some("element"),
     kind: Kind::Choice(Formulation::NAMES),
     unit: "",
-    doc: "shell formulation: mitc4 (the paper's) or mitc4_notwist (experimental: the bilinear twist taken off the membrane strains)",
+    doc: "element: mitc4 (the paper's shell), mitc4_notwist (experimental: the bilinear twist taken off the membrane strains) or membrane_tf (tension-field membrane, in-plane, membranes only)",
     // Ids of 0.2.0 (all MITC4) stay what they were.
     in_id: InId::IfNotDefault,
     scope: Scope::Case,
     axis: None,
     range: false,
     default: |_| Value::Text(Formulation::Mitc4.name()),
-    check: checks::any,
+    check: |v, scene| match v {
+        Value::Text(name) if *name == Formulation::MembraneTf.name() && scene.membrane().is_none() => Err("membrane_tf is an in-plane membrane: it applies to the membrane scenes (shear, tension), not to the toggle".into()),
+        _ => Ok(()),
+    },
     applies: checks::every_scene,
     relevant: checks::always,
     label: None,
 };
 
+/// Whether a case uses the tension-field membrane.
+pub fn is_tension_field(p: &Params) -> bool {
+    Formulation::from_params(p).is_tension_field()
+}
+
+/// `[element] slack_stiffness`: η of the tension-field law.
+pub static SLACK_STIFFNESS: ParamDef = ParamDef {
+    table: "element",
+    key: "slack_stiffness",
+    column: Some("slack_stiffness"),
+    kind: Kind::Float,
+    unit: "",
+    doc: "tension-field law: the stiffness left to slack and wrinkled directions, as a fraction eta of the elastic one (membrane_tf only)",
+    in_id: InId::IfNotDefault,
+    scope: Scope::Case,
+    axis: None,
+    range: false,
+    default: |_| Value::Float(DEFAULT_SLACK_STIFFNESS),
+    check: |v, _| match v {
+        Value::Float(x) if x.is_finite() && *x >= 0.0 && *x < 1.0 => Ok(()),
+        _ => Err("must be a finite fraction in [0, 1)".into()),
+    },
+    applies: |s| s.membrane().is_some(),
+    relevant: is_tension_field,
+    label: None,
+};
+
 /// The element parameters, in registry order.
-pub static PARAMS: &[&ParamDef] = &[&KIND];
+pub static PARAMS: &[&ParamDef] = &[&KIND, &SLACK_STIFFNESS];
 
 /// Current kinematics of one element's four nodes, gathered by the caller into a stack value.
 #[derive(Clone, Copy, Debug, Default)]

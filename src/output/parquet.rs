@@ -7,7 +7,7 @@ use std::path::Path;
 
 /// Version of the per-case and combined summary schema, in the column `schema_version`.
 /// 1: wrinkle 0.2.0 and before (no such column); 2: the parameter registry (0.3.0).
-pub const SCHEMA_VERSION: u64 = 2;
+pub const SCHEMA_VERSION: u64 = 3;
 
 fn encode_err(path: &Path, e: impl std::fmt::Display) -> OutputError {
     OutputError::Encode { path: path.to_path_buf(), message: e.to_string() }

@@ -1,3 +1,5 @@
-//! Post-processing: membrane stress states and wrinkle metrics.
+//! Post-processing: membrane stress states, wrinkle metrics, the in-plane state at the centre
+//! and the tension field's wrinkle estimates.
 
+pub mod tension_lines;
 pub mod wrinkles;

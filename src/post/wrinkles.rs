@@ -14,16 +14,8 @@
 use crate::model::state::State;
 use crate::model::Model;
 
-/// Membrane state of an element.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum MembraneState {
-    /// Both principal stresses positive.
-    Taut = 0,
-    /// σ₂ ≤ 0 < σ₁.
-    Wrinkled = 1,
-    /// σ₁ ≤ 0.
-    Slack = 2,
-}
+pub use crate::element::tension_field::MembraneState;
+use crate::element::tension_field::Principal;
 
 /// Principal membrane stresses (MPa) and state of one element.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -36,9 +28,20 @@ pub struct ElementStress {
     pub state: MembraneState,
     /// Reference area, mm².
     pub area: f64,
+    /// Mean membrane stress [S_xx, S_yy, S_xy] in global x, y (the element's reference frame
+    /// turned about z by the angle of its first axis), MPa.
+    pub stress: [f64; 3],
+    /// Direction of σ₁ from the global x axis, degrees in (−90, 90]: the direction of the
+    /// tension lines, along which wrinkles run.
+    pub direction_deg: f64,
+    /// Tension field only: ε_c, the strain the wrinkles take up (0 when not wrinkled; NaN
+    /// for the shells).
+    pub wrinkling_strain: f64,
 }
 
-/// Element-averaged principal membrane stresses.
+/// Element-averaged membrane stresses: S = C E for the shells, the tension-field law's S for
+/// `membrane_tf`. The state: by the stresses for the shells (module documentation), by the
+/// law's mixed criterion at the mean strain for `membrane_tf`.
 pub fn element_stresses(model: &Model, state: &State) -> Vec<ElementStress> {
     let c = model.section.plane_stress_modulus();
     model
@@ -48,23 +51,44 @@ pub fn element_stresses(model: &Model, state: &State) -> Vec<ElementStress> {
             let x = e.nodes.map(|n| state.position(model, n));
             let areas = e.gauss_areas();
             let area: f64 = areas.iter().sum();
+            let law = e.tension_field();
             let mut s = [0.0; 3];
+            let mut eps = [0.0; 3];
             for (g, strain) in e.membrane_strains(&x).iter().enumerate() {
+                let stress = match law {
+                    None => [0, 1, 2].map(|i| c[i][0] * strain[0] + c[i][1] * strain[1] + c[i][2] * strain[2]),
+                    Some(l) => l.response(*strain).stress,
+                };
                 for i in 0..3 {
-                    s[i] += areas[g] / area * (c[i][0] * strain[0] + c[i][1] * strain[1] + c[i][2] * strain[2]);
+                    s[i] += areas[g] / area * stress[i];
+                    eps[i] += areas[g] / area * strain[i];
                 }
             }
-            let mean = 0.5 * (s[0] + s[1]);
-            let radius = (0.25 * (s[0] - s[1]).powi(2) + s[2] * s[2]).sqrt();
-            let (s1, s2) = (mean + radius, mean - radius);
-            let st = if s2 > 0.0 {
-                MembraneState::Taut
-            } else if s1 > 0.0 {
-                MembraneState::Wrinkled
-            } else {
-                MembraneState::Slack
+            let p = Principal::of(s, false);
+            let (s1, s2) = (p.major, p.minor);
+            let st = match law {
+                Some(l) => l.state(eps),
+                None if s2 > 0.0 => MembraneState::Taut,
+                None if s1 > 0.0 => MembraneState::Wrinkled,
+                None => MembraneState::Slack,
             };
-            ElementStress { sigma_1: s1, sigma_2: s2, state: st, area }
+            // The local frame's first axis, e₁ ∥ ∂X/∂r at the centre (x for the built-in sheets).
+            let reference = e.nodes.map(|n| model.mesh.nodes[n]);
+            let a1 = [0, 1].map(|i| 0.5 * (reference[1][i] + reference[2][i] - reference[0][i] - reference[3][i]));
+            let phi = a1[1].atan2(a1[0]);
+            let (c2, s2phi) = ((2.0 * phi).cos(), (2.0 * phi).sin());
+            let mean = 0.5 * (s[0] + s[1]);
+            let (a, b) = (0.5 * (s[0] - s[1]), s[2]);
+            let global = [mean + a * c2 - b * s2phi, mean - a * c2 + b * s2phi, a * s2phi + b * c2];
+            let mut direction_deg = p.angle_deg() + phi.to_degrees();
+            while direction_deg > 90.0 {
+                direction_deg -= 180.0;
+            }
+            while direction_deg <= -90.0 {
+                direction_deg += 180.0;
+            }
+            let wrinkling_strain = law.map_or(f64::NAN, |l| l.wrinkling_strain(eps));
+            ElementStress { sigma_1: s1, sigma_2: s2, state: st, area, stress: global, direction_deg, wrinkling_strain }
         })
         .collect()
 }

@@ -51,7 +51,9 @@ pub static AMPLITUDE: ParamDef = ParamDef {
     default: |s| Value::Float(if s.is_membrane() { Imperfection::default().amplitude } else { 0.0 }),
     check: amplitude_check,
     applies: checks::every_scene,
-    relevant: checks::always,
+    // The tension-field membrane stays flat: its cases keep the defaults (one case, not one
+    // per seed).
+    relevant: |p| !crate::element::is_tension_field(p),
     label: None,
 };
 

@@ -4,12 +4,14 @@
 //! - `shear`: 380 (x) × 128 (y); y = 0 fixed, y = 128 moved by u_x = δ (3 mm); 95 × 32.
 //! - `tension`: 380 (x) × 200 (y); x = 0 fixed, x = 380 moved by u_x = δ (25 mm); 152 × 80.
 //!
+//! With `membrane_tf` the sheet is flat and held in its plane (no imperfection).
+//!
 //! Every solve starts from the homogeneous field of the prescribed displacement (u_x linear
 //! between the edges) plus the imperfection: the same start for every method, without the
 //! artificial shock of moving one edge by δ in one step.
 
 use super::imperfection::{Imperfection, ImperfectionMode};
-use crate::model::dofs::{UX, UZ};
+use crate::model::dofs::{ROT1, ROT2, UX, UZ};
 use crate::model::mesh::mapped_grid;
 use crate::model::section::{Material, ShellSection};
 use crate::model::state::State;
@@ -45,8 +47,10 @@ pub struct Membrane {
     pub delta: f64,
     /// Pseudo-bifurcation imperfection.
     pub imperfection: Imperfection,
-    /// Shell formulation.
+    /// Element formulation.
     pub formulation: crate::element::Formulation,
+    /// η of the tension-field law (`membrane_tf`).
+    pub slack_stiffness: f64,
 }
 
 /// Kapton as in the paper.
@@ -55,12 +59,12 @@ pub const KAPTON: Material = Material { youngs_modulus: 3530.0, poisson_ratio: 0
 impl Membrane {
     /// The sheared sheet of the paper (Table 3).
     pub fn shear() -> Membrane {
-        Membrane { loading: Loading::Shear, lx: 380.0, ly: 128.0, thickness: 0.025, material: KAPTON, nx: 95, ny: 32, delta: 3.0, imperfection: Imperfection::default(), formulation: Default::default() }
+        Membrane { loading: Loading::Shear, lx: 380.0, ly: 128.0, thickness: 0.025, material: KAPTON, nx: 95, ny: 32, delta: 3.0, imperfection: Imperfection::default(), formulation: Default::default(), slack_stiffness: crate::element::DEFAULT_SLACK_STIFFNESS }
     }
 
     /// The stretched sheet of the paper (Table 4).
     pub fn tension() -> Membrane {
-        Membrane { loading: Loading::Tension, lx: 380.0, ly: 200.0, thickness: 0.025, material: KAPTON, nx: 152, ny: 80, delta: 25.0, imperfection: Imperfection::default(), formulation: Default::default() }
+        Membrane { loading: Loading::Tension, lx: 380.0, ly: 200.0, thickness: 0.025, material: KAPTON, nx: 152, ny: 80, delta: 25.0, imperfection: Imperfection::default(), formulation: Default::default(), slack_stiffness: crate::element::DEFAULT_SLACK_STIFFNESS }
     }
 
     /// The scene's membrane with a case's mesh, section, material, load and imperfection
@@ -76,6 +80,7 @@ impl Membrane {
             delta: p.f64(&super::DELTA),
             imperfection: Imperfection::from_params(p),
             formulation: crate::element::Formulation::from_params(p),
+            slack_stiffness: p.f64(&crate::element::SLACK_STIFFNESS),
             ..base
         })
     }
@@ -116,8 +121,10 @@ impl Membrane {
             Loading::Shear => (x[1] - ly).abs() < 1e-9 * ly,
             Loading::Tension => (x[0] - lx).abs() < 1e-9 * lx,
         };
+        // The tension-field membrane is an in-plane model: flat, u_z and rotations held.
+        let in_plane = self.formulation.is_tension_field();
         let free: Vec<bool> = flat.nodes.iter().map(|&x| !on_fixed(x) && !on_moved(x)).collect();
-        let offsets = self.imperfection.offsets(&free, self.thickness);
+        let offsets = if in_plane { vec![0.0; free.len()] } else { self.imperfection.offsets(&free, self.thickness) };
         let mesh = match self.imperfection.mode {
             ImperfectionMode::Geometry => {
                 let nodes = flat.nodes.iter().zip(&offsets).map(|(x, w)| [x[0], x[1], *w]).collect();
@@ -125,11 +132,15 @@ impl Membrane {
             }
             ImperfectionMode::Displacement => flat,
         };
-        let section = ShellSection::new(self.material, self.thickness)?;
+        let mut section = ShellSection::new(self.material, self.thickness)?;
+        section.slack_stiffness = self.slack_stiffness;
         let mut b = ModelBuilder::new(mesh, section);
         b.formulation(self.formulation);
         for n in 0..b.mesh().n_nodes() {
             let x = b.mesh().nodes[n];
+            if in_plane {
+                b.fix(n, &[UZ, ROT1, ROT2])?;
+            }
             if on_fixed(x) {
                 b.clamp(n)?;
             } else if on_moved(x) {

@@ -148,9 +148,10 @@ impl DynamicRelaxation {
         0.5 * self.v.iter().zip(&self.mass).map(|(v, m)| m * v * v).sum::<f64>()
     }
 
-    /// Rebuild Mᵢᵢ = s·¼·Σⱼ|Kᵢⱼ| from the tangent at the state (one tangent evaluation).
+    /// Rebuild Mᵢᵢ = s·¼·Σⱼ|Kᵢⱼ| from the tangent at the state (one tangent evaluation; the
+    /// stiffness bound, which is the tangent for the shells, `Problem::stiffness_bound`).
     fn rebuild_mass<P: Problem>(&mut self, ev: &mut Counted<P>, state: &State) {
-        ev.tangent(state);
+        ev.stiffness_bound(state);
         ev.gerschgorin_mass(self.mass_settings.safety, &mut self.mass);
         self.steps_since_mass = 0;
         self.have_mass = true;

@@ -23,6 +23,11 @@ pub trait Problem {
     fn internal_force(&self, state: &State, q: &mut [f64]) -> f64;
     /// Q and the tangent K = ∂Q/∂u (values in pattern order); returns W.
     fn tangent(&self, state: &State, q: &mut [f64], k: &mut [f64]) -> f64;
+    /// Q and a stiffness that bounds K from above for every nearby state (DR's fictitious
+    /// mass; `mitc4::Stiffness::ElasticBound`); K itself where that holds already.
+    fn stiffness_bound(&self, state: &State, q: &mut [f64], k: &mut [f64]) -> f64 {
+        self.tangent(state, q, k)
+    }
 }
 
 /// The shell model, assembled element by element (`assembly`).
@@ -54,6 +59,9 @@ impl Problem for Shell<'_> {
     }
     fn tangent(&self, state: &State, q: &mut [f64], k: &mut [f64]) -> f64 {
         self.assembler.tangent(self.model, state, q, k)
+    }
+    fn stiffness_bound(&self, state: &State, q: &mut [f64], k: &mut [f64]) -> f64 {
+        self.assembler.tangent_of(self.model, state, q, k, crate::element::mitc4::Stiffness::ElasticBound)
     }
 }
 
@@ -150,6 +158,14 @@ impl<P: Problem> Counted<P> {
         self.counts.residual_evals += 1;
         self.counts.tangent_evals += 1;
         let energy = self.problem.tangent(state, &mut self.q, &mut self.k);
+        self.finish(state, energy)
+    }
+
+    /// The stiffness bound (`Problem::stiffness_bound`, counted as a tangent), Q, F and r.
+    pub fn stiffness_bound(&mut self, state: &State) -> Evaluation {
+        self.counts.residual_evals += 1;
+        self.counts.tangent_evals += 1;
+        let energy = self.problem.stiffness_bound(state, &mut self.q, &mut self.k);
         self.finish(state, energy)
     }
 

@@ -5,6 +5,7 @@ use crate::model::state::State;
 use crate::model::{Model, ModelError};
 use crate::output::parquet::{Cell, HistoryRecord, Record, SCHEMA_VERSION};
 use crate::param::{Kind, Value};
+use crate::post::tension_lines;
 use crate::post::wrinkles::{count_and_wavelength, element_stresses, section_profile, wrinkled_fraction, ElementStress, SectionLine};
 use crate::scene::membrane::{Loading, Membrane};
 use crate::scene::toggle::Toggle;
@@ -62,6 +63,19 @@ pub struct CaseMetrics {
     pub strain_energy_mJ: Option<f64>,
     /// Apex deflection, downward positive, mm (toggle).
     pub apex_deflection_mm: Option<f64>,
+    /// Direction of the tension lines (σ₁) at the centre, degrees from x (membranes;
+    /// `post::tension_lines`).
+    pub wrinkle_angle_deg: Option<f64>,
+    /// Tension σ₁ t at the centre, N/mm (membranes).
+    pub wrinkle_tension_N_per_mm: Option<f64>,
+    /// Shear resultant S_xy t at the centre, N/mm (membranes).
+    pub central_shear_N_per_mm: Option<f64>,
+    /// Length of the tension line through the centre, mm (`membrane_tf`).
+    pub tension_line_mm: Option<f64>,
+    /// Tension-field estimate of the wavelength along the section line, mm (`membrane_tf`).
+    pub wavelength_estimate_mm: Option<f64>,
+    /// Tension-field estimate of the wrinkle amplitude, mm (`membrane_tf`).
+    pub amplitude_estimate_mm: Option<f64>,
 }
 
 impl CaseMetrics {
@@ -90,6 +104,12 @@ impl CaseMetrics {
             wrinkled_fraction: None,
             strain_energy_mJ: None,
             apex_deflection_mm: None,
+            wrinkle_angle_deg: None,
+            wrinkle_tension_N_per_mm: None,
+            central_shear_N_per_mm: None,
+            tension_line_mm: None,
+            wavelength_estimate_mm: None,
+            amplitude_estimate_mm: None,
         }
     }
 
@@ -119,6 +139,12 @@ impl CaseMetrics {
             ("wrinkled_fraction", Cell::F64(self.wrinkled_fraction)),
             ("strain_energy_mJ", Cell::F64(self.strain_energy_mJ)),
             ("apex_deflection_mm", Cell::F64(self.apex_deflection_mm)),
+            ("wrinkle_angle_deg", Cell::F64(self.wrinkle_angle_deg)),
+            ("wrinkle_tension_N_per_mm", Cell::F64(self.wrinkle_tension_N_per_mm)),
+            ("central_shear_N_per_mm", Cell::F64(self.central_shear_N_per_mm)),
+            ("tension_line_mm", Cell::F64(self.tension_line_mm)),
+            ("wavelength_estimate_mm", Cell::F64(self.wavelength_estimate_mm)),
+            ("amplitude_estimate_mm", Cell::F64(self.amplitude_estimate_mm)),
         ]
     }
 }
@@ -221,6 +247,31 @@ fn history_rows(case_id: &str, report: &SolveReport) -> Vec<HistoryRecord> {
     rows
 }
 
+/// The centre's in-plane state and, for the tension field, the tension line and the wrinkle
+/// estimates (`post::tension_lines`), at the mid-point of the section line.
+fn in_plane_metrics(model: &Model, stresses: &[ElementStress], (nx, ny, lx, ly): (usize, usize, f64, f64), line: SectionLine, row: &mut CaseMetrics) {
+    let (point, line_deg) = match line {
+        SectionLine::AtY(y) => ([0.5 * lx, y], 0.0),
+        SectionLine::AtX(x) => ([x, 0.5 * ly], 90.0),
+    };
+    let Some(c) = tension_lines::centre(model, stresses, point, lx.min(ly)) else { return };
+    let t = model.section.thickness;
+    row.wrinkle_angle_deg = Some(c.direction_deg);
+    row.wrinkle_tension_N_per_mm = Some(c.tension);
+    row.central_shear_N_per_mm = Some(c.stress[2] * t);
+    if model.elements.first().and_then(|e| e.tension_field()).is_none() {
+        return;
+    }
+    let length = tension_lines::tension_line_length(stresses, nx, ny, lx, ly, point);
+    row.tension_line_mm = Some(length);
+    let m = &model.section.material;
+    let bending = m.youngs_modulus * t.powi(3) / (12.0 * (1.0 - m.poisson_ratio * m.poisson_ratio));
+    if let Some(e) = tension_lines::estimates(bending, c.tension, length, c.wrinkling_strain, c.direction_deg, line_deg) {
+        row.wavelength_estimate_mm = e.wavelength_along_line;
+        row.amplitude_estimate_mm = Some(e.amplitude);
+    }
+}
+
 /// Run one case. A case that fails to converge is a result (`converged = false`); a case whose
 /// model cannot be built is a row with outcome `setup_failed` and the reason in the error.
 /// `section_at` moves the membranes' section line (mm; None = the scene's mid-line).
@@ -260,13 +311,17 @@ pub fn run_case(case: &Case, section_at: Option<f64>) -> (CaseResult, Option<Cas
     match &probe {
         Probe::Toggle(t) => row.apex_deflection_mm = finite.then(|| t.apex_deflection(&state)),
         Probe::Membrane { nx, ny, lx, ly, line } if finite => {
-            let z: Vec<f64> = (0..model.mesh.n_nodes()).map(|n| state.position(&model, n)[2]).collect();
-            row.max_abs_w_mm = Some(z.iter().fold(0.0, |m: f64, w| m.max(w.abs())));
-            let profile = section_profile(&z, *nx, *ny, *lx, *ly, *line);
-            let (count, wavelength) = count_and_wavelength(&profile);
-            row.wrinkle_count = Some(count as u64);
-            row.wavelength_mm = wavelength;
+            // The tension field is flat: it has no w to measure (its estimates stand instead).
+            if !crate::element::is_tension_field(&case.params) {
+                let z: Vec<f64> = (0..model.mesh.n_nodes()).map(|n| state.position(&model, n)[2]).collect();
+                row.max_abs_w_mm = Some(z.iter().fold(0.0, |m: f64, w| m.max(w.abs())));
+                let profile = section_profile(&z, *nx, *ny, *lx, *ly, *line);
+                let (count, wavelength) = count_and_wavelength(&profile);
+                row.wrinkle_count = Some(count as u64);
+                row.wavelength_mm = wavelength;
+            }
             row.wrinkled_fraction = Some(wrinkled_fraction(&stresses));
+            in_plane_metrics(&model, &stresses, (*nx, *ny, *lx, *ly), *line, &mut row);
         }
         Probe::Membrane { .. } => {}
     }

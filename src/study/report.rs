@@ -38,6 +38,13 @@ struct Row {
     strain_energy_mj: Option<f64>,
     negative_pivots: Option<u64>,
     apex_deflection_mm: Option<f64>,
+    /// The in-plane columns of schema 3 (null in older summaries).
+    wrinkled_fraction: Option<f64>,
+    wrinkle_angle_deg: Option<f64>,
+    wrinkle_tension: Option<f64>,
+    central_shear: Option<f64>,
+    wavelength_estimate_mm: Option<f64>,
+    amplitude_estimate_mm: Option<f64>,
 }
 
 fn polars_err(path: &Path, e: PolarsError) -> StudyError {
@@ -50,6 +57,15 @@ fn read_rows(path: &Path) -> Result<BTreeMap<String, Row>, StudyError> {
     let ids = df.column("case_id").map_err(e)?.str().map_err(e)?.clone();
     let f = |name: &str| -> Result<Float64Chunked, StudyError> { Ok(df.column(name).map_err(e)?.f64().map_err(e)?.clone()) };
     let u = |name: &str| -> Result<UInt64Chunked, StudyError> { Ok(df.column(name).map_err(e)?.u64().map_err(e)?.clone()) };
+    // A column that a summary of an older schema lacks reads as nulls.
+    let fo = |name: &str| -> Result<Option<Float64Chunked>, StudyError> {
+        match df.column(name) {
+            Ok(c) => Ok(Some(c.f64().map_err(e)?.clone())),
+            Err(_) => Ok(None),
+        }
+    };
+    let get = |c: &Option<Float64Chunked>, i: usize| c.as_ref().and_then(|c| c.get(i));
+    let (wf, angle, tension, shear, wl_est, amp_est) = (fo("wrinkled_fraction")?, fo("wrinkle_angle_deg")?, fo("wrinkle_tension_N_per_mm")?, fo("central_shear_N_per_mm")?, fo("wavelength_estimate_mm")?, fo("amplitude_estimate_mm")?);
     let outcome = df.column("outcome").map_err(e)?.str().map_err(e)?.clone();
     let (dr, nr, ev, wall, maxw, count, wl, en, neg, apex) = (
         u("dr_steps")?,
@@ -80,6 +96,12 @@ fn read_rows(path: &Path) -> Result<BTreeMap<String, Row>, StudyError> {
                 strain_energy_mj: en.get(i),
                 negative_pivots: neg.get(i),
                 apex_deflection_mm: apex.get(i),
+                wrinkled_fraction: get(&wf, i),
+                wrinkle_angle_deg: get(&angle, i),
+                wrinkle_tension: get(&tension, i),
+                central_shear: get(&shear, i),
+                wavelength_estimate_mm: get(&wl_est, i),
+                amplitude_estimate_mm: get(&amp_est, i),
             },
         );
     }
@@ -158,6 +180,59 @@ fn current_z(f: &Fields) -> Vec<f64> {
     f.x.iter().zip(&f.u).map(|(x, u)| x[2] + u[2]).collect()
 }
 
+/// The columns that a flat tension-field case keeps at their defaults, with the element kind
+/// itself: cases equal but for these are one sheet solved with either model.
+fn model_columns() -> Vec<&'static str> {
+    use crate::scene::imperfection::{AMPLITUDE, MODE, SEED};
+    [&crate::element::KIND, &crate::element::SLACK_STIFFNESS, &AMPLITUDE, &SEED, &MODE].iter().filter_map(|d| d.column).chain(method_columns()).collect()
+}
+
+/// Issue 15's comparison: for every sheet solved with both the shell and the tension-field
+/// membrane, the in-plane state, the wrinkles (measured by the shell, estimated by the
+/// tension field) and the time.
+fn models_side_by_side(md: &mut String, done: &[&Case], rows: &BTreeMap<String, Row>) {
+    let mut sheets: BTreeMap<String, Vec<&Case>> = BTreeMap::new();
+    for c in done {
+        sheets.entry(group_key(c, &model_columns())).or_default().push(c);
+    }
+    let is_tf = |c: &Case| crate::element::is_tension_field(&c.params);
+    let mixed: Vec<&Vec<&Case>> = sheets.values().filter(|m| m.iter().any(|c| is_tf(c)) && m.iter().any(|c| !is_tf(c))).collect();
+    if mixed.is_empty() {
+        return;
+    }
+    let _ = writeln!(md, "\n## Shell against tension field\n");
+    let _ = writeln!(md, "Each sheet solved with the wrinkling shell and with the tension-field membrane (`membrane_tf`). The in-plane columns are at the centre of the section line. For the shell, wavelength and max |w| are measured on its wrinkles; for the tension field they are **estimates** (marked *est.*): it has no wrinkles, and the wavelength comes from the balance of bending and tension, λ = 2π (B ℓ²/(N π²))^¼ along the section line, the amplitude from (λ/π)√ε_c (`post::tension_lines`). Time ratio: wall time over the slowest case of the sheet.\n");
+    let _ = writeln!(md, "| sheet | case | model | method | wrinkled area | tension lines (deg) | tension (N/mm) | central N_xy (N/mm) | wavelength (mm) | amplitude / max abs w (mm) | wall (s) | time ratio |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for members in mixed {
+        let slowest = members.iter().map(|c| rows[&c.id].wall_s).fold(0.0f64, f64::max);
+        for c in members {
+            let r = &rows[&c.id];
+            let opt = |v: Option<f64>, p: usize| v.map_or("–".to_string(), |x| format!("{x:.p$}"));
+            let (wl, amp) = if is_tf(c) {
+                (r.wavelength_estimate_mm.map_or("–".into(), |x| format!("{x:.1} *est.*")), r.amplitude_estimate_mm.map_or("–".into(), |x| format!("{x:.3} *est.*")))
+            } else {
+                (opt(r.wavelength_mm, 1), opt(r.max_abs_w_mm, 3))
+            };
+            let _ = writeln!(
+                md,
+                "| {}×{} | `{}` | {} | {} | {} | {} | {} | {} | {wl} | {amp} | {:.3} | {} |",
+                c.mesh().0,
+                c.mesh().1,
+                c.id,
+                crate::element::Formulation::from_params(&c.params).name(),
+                c.method_label(),
+                opt(r.wrinkled_fraction, 3),
+                opt(r.wrinkle_angle_deg, 2),
+                opt(r.wrinkle_tension, 4),
+                opt(r.central_shear, 4),
+                r.wall_s,
+                if slowest > 0.0 { format!("{:.4}", r.wall_s / slowest) } else { "–".into() },
+            );
+        }
+    }
+}
+
 /// Write `plots/` and `report.md` for the output folder of a study.
 pub fn write_report(out: &Path) -> Result<(), StudyError> {
     let study = Study::load(&out.join("study.toml"))?;
@@ -213,6 +288,8 @@ pub fn write_report(out: &Path) -> Result<(), StudyError> {
             );
         }
     }
+
+    models_side_by_side(&mut md, &done, &rows);
 
     // Colour maps of w and section profiles (membranes).
     if let Some((lx, ly, line)) = membrane_section(study.scene, study.output.section_at) {

@@ -116,7 +116,7 @@ pub fn run_all() -> Vec<Row> {
     ];
     let mut rows = Vec::new();
     // Every benchmark with every formulation; the rows name the formulation.
-    for f in Formulation::ALL {
+    for f in Formulation::SHELLS {
         for (name, bench) in all {
             match bench(f) {
                 Ok(r) => rows.extend(r.into_iter().map(|mut row| {
