@@ -1,6 +1,7 @@
 //! Case ids are a contract: users' scripts, resumed runs and merged shards find cases by them.
 //! `tests/data/case_ids.tsv` holds the ids of every case of every study in `studies/`, in grid
-//! order, as wrinkle 0.2.0 printed them (`wrinkle cases`), before the parameter registry.
+//! order, as wrinkle 0.2.0 printed them (`wrinkle cases`), before the parameter registry;
+//! studies added since (`ci-smoke-tf`, `tf-*`: issue 15) as the version that added them did.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

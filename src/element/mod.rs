@@ -27,7 +27,7 @@ pub enum Formulation {
 }
 
 /// Default η of the tension-field law, `[element] slack_stiffness`.
-pub const DEFAULT_SLACK_STIFFNESS: f64 = 1e-4;
+pub const DEFAULT_SLACK_STIFFNESS: f64 = 1e-3;
 
 impl Formulation {
     /// Every formulation; `name` is its study-file spelling.

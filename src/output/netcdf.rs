@@ -49,7 +49,10 @@ pub fn write_fields(path: &Path, model: &Model, state: &State, stresses: &[Eleme
     }
     d(ds.add_var_i32("membrane_state", &["element"]))?;
     d(ds.add_var_attr_string("membrane_state", "units", "1"))?;
-    d(ds.add_var_attr_string("membrane_state", "long_name", "0 taut (sigma_2 > 0), 1 wrinkled (sigma_2 <= 0 < sigma_1), 2 slack (sigma_1 <= 0)"))?;
+    d(ds.add_var_attr_string("membrane_state", "long_name", "0 taut (sigma_2 > 0), 1 wrinkled (sigma_2 <= 0 < sigma_1), 2 slack (sigma_1 <= 0); membrane_tf: by the tension-field law's strain criterion"))?;
+    d(ds.add_var_f64("wrinkle_direction", &["element"]))?;
+    d(ds.add_var_attr_string("wrinkle_direction", "units", "degree"))?;
+    d(ds.add_var_attr_string("wrinkle_direction", "long_name", "direction of sigma_1 (the tension lines, along which wrinkles run) from the x axis, in (-90, 90]"))?;
     d(ds.add_global_attr_string("Conventions", "CF-1.8"))?;
     d(ds.add_global_attr_string("title", "wrinkle: final state of one case"))?;
     d(ds.add_global_attr_string("source", format!("wrinkle {}", env!("CARGO_PKG_VERSION"))))?;
@@ -61,6 +64,7 @@ pub fn write_fields(path: &Path, model: &Model, state: &State, stresses: &[Eleme
     let director: Vec<f64> = state.triads.iter().flat_map(|t| t.v3).collect();
     let conn: Vec<i32> = model.elements.iter().flat_map(|e| e.nodes.map(|n| n as i32)).collect();
     let (s1, s2): (Vec<f64>, Vec<f64>) = if stresses.len() == ne { stresses.iter().map(|s| (s.sigma_1, s.sigma_2)).unzip() } else { (vec![f64::NAN; ne], vec![f64::NAN; ne]) };
+    let direction: Vec<f64> = if stresses.len() == ne { stresses.iter().map(|s| s.direction_deg).collect() } else { vec![f64::NAN; ne] };
     let st: Vec<i32> = if stresses.len() == ne { stresses.iter().map(|s| s.state as i32).collect() } else { vec![-1; ne] };
     atomic_write(path, |tmp| {
         let mut w = FileWriter::open(tmp).map_err(|e| enc(tmp, e))?;
@@ -77,6 +81,7 @@ pub fn write_fields(path: &Path, model: &Model, state: &State, stresses: &[Eleme
         f(&mut w, "sigma_1", &s1)?;
         f(&mut w, "sigma_2", &s2)?;
         w.write_var_i32("membrane_state", &st).map_err(|e| enc(tmp, e))?;
+        f(&mut w, "wrinkle_direction", &direction)?;
         w.close().map_err(|e| enc(tmp, e))
     })
 }

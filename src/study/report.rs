@@ -202,8 +202,8 @@ fn models_side_by_side(md: &mut String, done: &[&Case], rows: &BTreeMap<String, 
     }
     let _ = writeln!(md, "\n## Shell against tension field\n");
     let _ = writeln!(md, "Each sheet solved with the wrinkling shell and with the tension-field membrane (`membrane_tf`). The in-plane columns are at the centre of the section line. For the shell, wavelength and max |w| are measured on its wrinkles; for the tension field they are **estimates** (marked *est.*): it has no wrinkles, and the wavelength comes from the balance of bending and tension, λ = 2π (B ℓ²/(N π²))^¼ along the section line, the amplitude from (λ/π)√ε_c (`post::tension_lines`). Time ratio: wall time over the slowest case of the sheet.\n");
-    let _ = writeln!(md, "| sheet | case | model | method | wrinkled area | tension lines (deg) | tension (N/mm) | central N_xy (N/mm) | wavelength (mm) | amplitude / max abs w (mm) | wall (s) | time ratio |");
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "| sheet | case | model | method | outcome | wrinkled area | tension lines (deg) | tension (N/mm) | central N_xy (N/mm) | wavelength (mm) | amplitude / max abs w (mm) | wall (s) | time ratio |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for members in mixed {
         let slowest = members.iter().map(|c| rows[&c.id].wall_s).fold(0.0f64, f64::max);
         for c in members {
@@ -216,12 +216,13 @@ fn models_side_by_side(md: &mut String, done: &[&Case], rows: &BTreeMap<String, 
             };
             let _ = writeln!(
                 md,
-                "| {}×{} | `{}` | {} | {} | {} | {} | {} | {} | {wl} | {amp} | {:.3} | {} |",
+                "| {}×{} | `{}` | {} | {} | {} | {} | {} | {} | {} | {wl} | {amp} | {:.3} | {} |",
                 c.mesh().0,
                 c.mesh().1,
                 c.id,
                 crate::element::Formulation::from_params(&c.params).name(),
                 c.method_label(),
+                r.outcome,
                 opt(r.wrinkled_fraction, 3),
                 opt(r.wrinkle_angle_deg, 2),
                 opt(r.wrinkle_tension, 4),

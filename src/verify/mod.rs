@@ -9,6 +9,13 @@
 //! | pinched hemisphere, linear | MacNeal & Harder 1985 (full hemisphere value) | 3 × 16 × 16 quarter |
 //! | membrane patch test, distorted mesh | MacNeal & Harder 1985 patch geometry; exact constant strain | 5 elements |
 //! | isometric corrugation at 0° and 45° to the mesh (membrane locking) | exact bending energy D/2 ∫κ² dA | 14 × 14, 28 × 28 |
+//!
+//! The tension-field membrane (`membrane_tf`) has no bending; its rows are in-plane:
+//!
+//! | benchmark | source | mesh |
+//! |---|---|---|
+//! | membrane patch test, taut and wrinkled | exact constant strain (any law) | 5 elements |
+//! | sheared sheet: central N_xy and tension-line angle | Mansfield's tension field, (1 + ν)/2 G γ t at 45° | 48 × 16 |
 
 pub mod cantilever;
 pub mod corrugation;
@@ -17,6 +24,7 @@ pub mod hinged_roof;
 pub mod patch;
 pub mod reference;
 pub mod scordelis_lo;
+pub mod tension_field;
 
 use crate::model::ModelError;
 use crate::solver::linear::FactorError;
@@ -95,6 +103,9 @@ pub enum VerifyError {
         /// The failed solve.
         report: Box<NewtonReport>,
     },
+    /// The solver could not be set up.
+    #[error(transparent)]
+    Solver(#[from] crate::solver::SolverError),
     /// A reference table lacks a value.
     #[error("reference data: {0}")]
     Reference(String),
@@ -114,10 +125,17 @@ pub fn run_all() -> Vec<Row> {
         ("membrane patch test", patch::membrane_patch),
         ("corrugation under twist", corrugation::rows),
     ];
+    // The tension-field membrane has no bending: its benchmarks are in-plane.
+    let membrane: [Bench; 3] = [
+        ("membrane patch test", patch::membrane_patch),
+        ("wrinkled patch test", patch::wrinkled_patch),
+        ("sheared sheet tension field (Mansfield)", tension_field::rows),
+    ];
     let mut rows = Vec::new();
-    // Every benchmark with every formulation; the rows name the formulation.
-    for f in Formulation::SHELLS {
-        for (name, bench) in all {
+    // Every benchmark with every formulation it applies to; the rows name the formulation.
+    let plan = Formulation::SHELLS.iter().flat_map(|&f| all.iter().map(move |b| (f, *b))).chain(membrane.iter().map(|b| (Formulation::MembraneTf, *b)));
+    for (f, (name, bench)) in plan {
+        {
             match bench(f) {
                 Ok(r) => rows.extend(r.into_iter().map(|mut row| {
                     if !row.benchmark.contains(f.name()) {

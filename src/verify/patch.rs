@@ -13,6 +13,19 @@ use crate::solver::{Newton, NewtonSettings, Outcome};
 
 /// Run the patch test; rows for the worst strain and interior-displacement deviations.
 pub fn membrane_patch(formulation: crate::element::Formulation) -> Result<Vec<Row>, VerifyError> {
+    // F − I: a 10 % stretch with shear (MacNeal–Harder's field scaled ×100): taut.
+    patch(formulation, [[0.1, 0.05], [0.05, 0.1]], "membrane patch test (distorted)")
+}
+
+/// The patch test in simple shear, F − I = [[0, 0.05], [0.05, 0]]: principal Green strains
+/// +0.051 and −0.049, so a tension-field membrane is wrinkled everywhere. A homogeneous strain
+/// gives a homogeneous stress whatever the law, which is in equilibrium: the patch must still
+/// reproduce it exactly.
+pub fn wrinkled_patch(formulation: crate::element::Formulation) -> Result<Vec<Row>, VerifyError> {
+    patch(formulation, [[0.0, 0.05], [0.05, 0.0]], "wrinkled patch test (distorted, simple shear)")
+}
+
+fn patch(formulation: crate::element::Formulation, g: [[f64; 2]; 2], name: &str) -> Result<Vec<Row>, VerifyError> {
     let nodes = vec![
         [0.0, 0.0, 0.0],
         [0.24, 0.0, 0.0],
@@ -26,17 +39,22 @@ pub fn membrane_patch(formulation: crate::element::Formulation) -> Result<Vec<Ro
     let elements = vec![[0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6], [3, 0, 4, 7], [4, 5, 6, 7]];
     let mesh = Mesh::new(nodes.clone(), elements)?;
     let section = ShellSection::new(Material { youngs_modulus: 1.0e6, poisson_ratio: 0.25, density: 0.0 }, 0.001)?;
-    // F − I: a 10 % stretch with shear (MacNeal–Harder's field scaled ×100).
-    let g = [[0.1, 0.05], [0.05, 0.1]];
-    let mut b = ModelBuilder::new(mesh, section);
-    b.formulation(formulation);
+    let mut builder = ModelBuilder::new(mesh, section);
+    builder.formulation(formulation);
+    let b = &mut builder;
     for n in 0..4 {
         let x = nodes[n];
         b.prescribe(n, UX, g[0][0] * x[0] + g[0][1] * x[1])?;
         b.prescribe(n, UY, g[1][0] * x[0] + g[1][1] * x[1])?;
         b.fix(n, &[UZ, ROT1, ROT2])?;
     }
-    let model = b.build()?;
+    // The tension-field membrane is in-plane: no out-of-plane DOF anywhere (as in the scenes).
+    if formulation.is_tension_field() {
+        for n in 4..8 {
+            b.fix(n, &[UZ, ROT1, ROT2])?;
+        }
+    }
+    let model = builder.build()?;
     let mut newton = Newton::new(&model, NewtonSettings { r_tol: 1e-28, max_iter: 30 })?;
     let mut state = State::reference(&model);
     let report = newton.solve(&mut state, 1.0);
@@ -70,9 +88,8 @@ pub fn membrane_patch(formulation: crate::element::Formulation) -> Result<Vec<Ro
             worst_u = worst_u.max((state.displacement[n][k] - exact_u[k]).abs() / (0.1 * 0.24));
         }
     }
-    let b = "membrane patch test (distorted)";
     Ok(vec![
-        Row::scaled(b, "Green strain invariants at all Gauss points (max deviation / max |E|)", 0.0, worst_strain, 1.0, 1e-10),
-        Row::scaled(b, "interior node displacement (max deviation / (0.1 x 0.24))", 0.0, worst_u, 1.0, 1e-10),
+        Row::scaled(name, "Green strain invariants at all Gauss points (max deviation / max |E|)", 0.0, worst_strain, 1.0, 1e-10),
+        Row::scaled(name, "interior node displacement (max deviation / (0.1 x 0.24))", 0.0, worst_u, 1.0, 1e-10),
     ])
 }

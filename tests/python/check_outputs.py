@@ -46,6 +46,16 @@ def main(out: str, expected_cases: int) -> None:
             assert ds["sigma_1"].attrs["units"] == "MPa"
             assert (ds["sigma_1"] >= ds["sigma_2"]).all()
             assert ds.attrs["Conventions"].startswith("CF")
+    tf = summary.filter(pl.col("element") == "membrane_tf") if "element" in summary.columns else summary.clear()
+    if tf.height:
+        # The tension field: in-plane columns and estimates present, no measured wrinkles.
+        for c in ["wrinkle_angle_deg", "wrinkle_tension_N_per_mm", "central_shear_N_per_mm", "tension_line_mm",
+                  "wavelength_estimate_mm", "amplitude_estimate_mm"]:
+            assert tf[c].null_count() == 0, c
+        assert tf["wrinkle_count"].null_count() == tf.height
+        with xr.open_dataset(os.path.join(out, "fields", tf["case_id"][0] + ".nc")) as ds:
+            assert ds["wrinkle_direction"].attrs["units"] == "degree"
+            assert float(abs(ds["u_z"]).max()) == 0.0, "the tension field stays in its plane"
     print(f"{out}: {summary.height} cases, {history.height} history rows, {len(fields)} field files read by xarray and polars")
 
 
