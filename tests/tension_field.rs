@@ -91,18 +91,19 @@ fn stretched_sheet_tension_lines_run_along_the_stretch() {
 
 #[test]
 fn a_compressed_sheet_carries_no_load() {
-    // x = 380 moved by -5 mm: nothing may be taut, and the centre holds no tension beyond the
-    // slack regularisation's η-sized stresses.
+    // x = 380 moved by -5 mm: nothing may be taut, the centre holds no tension, and what energy
+    // there is belongs to the slack regularisation alone: it scales with η.
     let tf = Membrane { nx: 38, ny: 20, delta: -5.0, formulation: Formulation::MembraneTf, ..Membrane::tension() };
     let (model, s, energy) = solve_membrane(&tf, Method::Newton);
     let c = at_centre(&tf, &model, &s);
     let taut = s.iter().filter(|e| e.state == MembraneState::Taut).count();
-    let stretched = Membrane { delta: 5.0, ..tf };
-    let (_, _, energy_stretched) = solve_membrane(&stretched, Method::Newton);
-    eprintln!("compressed: {taut} taut elements, centre tension {:.3e} N/mm, energy {energy:.3e} mJ against {energy_stretched:.3e} stretched by as much", c.tension);
+    let (_, _, energy_tenth) = solve_membrane(&Membrane { slack_stiffness: 0.1 * tf.slack_stiffness, ..tf }, Method::Newton);
+    let (_, _, energy_stretched) = solve_membrane(&Membrane { delta: 5.0, ..tf }, Method::Newton);
+    eprintln!("compressed: {taut} taut elements, centre tension {:.3e} N/mm, energy {energy:.4e} mJ (eta / 10: {energy_tenth:.4e}; stretched by as much: {energy_stretched:.4e})", c.tension);
     assert_eq!(taut, 0);
-    assert!(energy < 1e-3 * energy_stretched, "{energy} vs {energy_stretched}");
-    assert!(c.tension.abs() < 1e-3 * tf.material.youngs_modulus * 5.0 / 380.0 * tf.thickness);
+    assert!((energy / energy_tenth - 10.0).abs() < 0.1, "energy proportional to eta: {energy} and {energy_tenth}");
+    assert!(energy < 2.0 * tf.slack_stiffness * energy_stretched, "{energy} vs {energy_stretched}");
+    assert!(c.tension.abs() < 1e-6 * tf.material.youngs_modulus * 5.0 / 380.0 * tf.thickness, "{}", c.tension);
 }
 
 #[test]
