@@ -95,7 +95,7 @@ pub static SLACK_STIFFNESS: ParamDef = ParamDef {
     default: |_| Value::Float(DEFAULT_SLACK_STIFFNESS),
     check: |v, _| match v {
         Value::Float(x) if x.is_finite() && *x >= 0.0 && *x < 1.0 => Ok(()),
-        _ => Err("must be a finite fraction in [0, 1)".into()),
+        v => Err(format!("must be a finite fraction in [0, 1), got {}", v.canonical())),
     },
     applies: |s| s.membrane().is_some(),
     relevant: is_tension_field,
