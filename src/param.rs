@@ -320,13 +320,14 @@ impl Params {
 /// Every registered parameter, in the fixed order of grid expansion and case ids (the last
 /// case-scope parameter varies fastest). The order is part of the case-id contract.
 pub fn registry() -> Vec<&'static ParamDef> {
-    let owners: [&[&'static ParamDef]; 6] = [
+    let owners: [&[&'static ParamDef]; 7] = [
         crate::scene::PARAMS,
         crate::element::PARAMS,
         crate::scene::imperfection::PARAMS,
         crate::scene::toggle::PARAMS,
         crate::solver::settings::PARAMS,
         crate::study::config::OUTPUT_PARAMS,
+        crate::study::ensemble::PARAMS,
     ];
     owners.into_iter().flatten().copied().collect()
 }

@@ -95,6 +95,15 @@ pub struct Fields {
     pub u: Vec<[f64; 3]>,
     /// Element connectivity (0-based).
     pub connectivity: Vec<[usize; 4]>,
+    /// Per element: σ₁, σ₂ (MPa), wrinkle direction (degrees; NaN in files written before it
+    /// existed), membrane state.
+    pub sigma_1: Vec<f64>,
+    /// See `sigma_1`.
+    pub sigma_2: Vec<f64>,
+    /// See `sigma_1`.
+    pub wrinkle_direction: Vec<f64>,
+    /// See `sigma_1`.
+    pub membrane_state: Vec<i32>,
 }
 
 /// Read the geometry and displacement fields of a case file.
@@ -105,10 +114,152 @@ pub fn read_fields(path: &Path) -> Result<Fields, OutputError> {
     };
     let (x, y, z) = (f64s("x")?, f64s("y")?, f64s("z")?);
     let (ux, uy, uz) = (f64s("u_x")?, f64s("u_y")?, f64s("u_z")?);
-    let conn = r.read_var("connectivity").map_err(|e| enc(path, e))?.get_i32_into().map_err(|_| enc(path, "connectivity is not i32"))?;
+    let (sigma_1, sigma_2) = (f64s("sigma_1")?, f64s("sigma_2")?);
+    let wrinkle_direction = f64s("wrinkle_direction").unwrap_or_else(|_| vec![f64::NAN; sigma_1.len()]);
+    let mut i32s = |name: &str| -> Result<Vec<i32>, OutputError> { r.read_var(name).map_err(|e| enc(path, e))?.get_i32_into().map_err(|_| enc(path, format!("{name} is not i32"))) };
+    let conn = i32s("connectivity")?;
+    let membrane_state = i32s("membrane_state")?;
     Ok(Fields {
         x: (0..x.len()).map(|i| [x[i], y[i], z[i]]).collect(),
         u: (0..ux.len()).map(|i| [ux[i], uy[i], uz[i]]).collect(),
         connectivity: conn.chunks_exact(4).map(|c| [c[0] as usize, c[1] as usize, c[2] as usize, c[3] as usize]).collect(),
+        sigma_1,
+        sigma_2,
+        wrinkle_direction,
+        membrane_state,
+    })
+}
+
+/// One value of a per-case variable of `write_ensemble`.
+#[derive(Clone, Debug, PartialEq)]
+pub enum CaseValue {
+    /// A number (NaN for null).
+    Number(f64),
+    /// A text.
+    Text(String),
+}
+
+/// A per-case variable of `write_ensemble`: a coordinate along `case` (the parameters) or a
+/// data variable (the results).
+#[derive(Clone, Debug, PartialEq)]
+pub struct CaseColumn {
+    /// Variable name (the summary column's).
+    pub name: String,
+    /// CF units ("1" when dimensionless).
+    pub units: String,
+    /// A coordinate of every field variable (listed in their `coordinates` attribute).
+    pub coordinate: bool,
+    /// One value per case.
+    pub values: Vec<CaseValue>,
+}
+
+/// The fields of several cases on one mesh in one file (`fields.nc`): record dimension `case`,
+/// the reference x, y and the connectivity once, z, u and the element fields per case, and
+/// `columns` along `case`. The cases' field files are read one at a time through `load`, so
+/// memory holds one case.
+pub fn write_ensemble(path: &Path, columns: &[CaseColumn], cases: usize, mut load: impl FnMut(usize) -> Result<Fields, OutputError>) -> Result<(), OutputError> {
+    let first = load(0)?;
+    let (nn, ne) = (first.x.len(), first.connectivity.len());
+    let nchar = columns
+        .iter()
+        .flat_map(|c| c.values.iter())
+        .map(|v| match v {
+            CaseValue::Text(t) => t.len(),
+            CaseValue::Number(_) => 0,
+        })
+        .max()
+        .unwrap_or(0)
+        .max(1);
+    let mut ds = DataSet::new();
+    let d = |r: Result<(), netcdf3::InvalidDataSet>| r.map_err(|e| enc(path, e));
+    d(ds.set_unlimited_dim("case", cases))?;
+    d(ds.add_fixed_dim("node", nn))?;
+    d(ds.add_fixed_dim("element", ne))?;
+    d(ds.add_fixed_dim("corner", 4))?;
+    d(ds.add_fixed_dim("nchar", nchar))?;
+    let coordinates: Vec<&str> = columns.iter().filter(|c| c.coordinate).map(|c| c.name.as_str()).collect();
+    let coordinates = coordinates.join(" ");
+    for (name, units, long) in [("x", "mm", "reference x coordinate"), ("y", "mm", "reference y coordinate")] {
+        d(ds.add_var_f64(name, &["node"]))?;
+        d(ds.add_var_attr_string(name, "units", units))?;
+        d(ds.add_var_attr_string(name, "long_name", long))?;
+    }
+    d(ds.add_var_i32("connectivity", &["element", "corner"]))?;
+    d(ds.add_var_attr_string("connectivity", "long_name", "0-based node indices, counter-clockwise about the director"))?;
+    let node_vars = [
+        ("z", "mm", "reference z coordinate (imperfection included)"),
+        ("u_x", "mm", "displacement along x"),
+        ("u_y", "mm", "displacement along y"),
+        ("u_z", "mm", "displacement along z (out of plane)"),
+    ];
+    let element_vars = [
+        ("sigma_1", "MPa", "larger principal membrane stress (2nd Piola-Kirchhoff, element mean)"),
+        ("sigma_2", "MPa", "smaller principal membrane stress (2nd Piola-Kirchhoff, element mean)"),
+        ("wrinkle_direction", "degree", "direction of sigma_1 from the x axis, in (-90, 90]"),
+    ];
+    for (name, units, long) in node_vars {
+        d(ds.add_var_f64(name, &["case", "node"]))?;
+        d(ds.add_var_attr_string(name, "units", units))?;
+        d(ds.add_var_attr_string(name, "long_name", long))?;
+        d(ds.add_var_attr_string(name, "coordinates", &coordinates))?;
+    }
+    for (name, units, long) in element_vars {
+        d(ds.add_var_f64(name, &["case", "element"]))?;
+        d(ds.add_var_attr_string(name, "units", units))?;
+        d(ds.add_var_attr_string(name, "long_name", long))?;
+        d(ds.add_var_attr_string(name, "coordinates", &coordinates))?;
+    }
+    d(ds.add_var_i32("membrane_state", &["case", "element"]))?;
+    d(ds.add_var_attr_string("membrane_state", "long_name", "0 taut, 1 wrinkled, 2 slack (as in the per-case files)"))?;
+    d(ds.add_var_attr_string("membrane_state", "coordinates", &coordinates))?;
+    for c in columns {
+        match c.values.first() {
+            Some(CaseValue::Text(_)) => d(ds.add_var_u8(&c.name, &["case", "nchar"]))?,
+            _ => d(ds.add_var_f64(&c.name, &["case"]))?,
+        }
+        d(ds.add_var_attr_string(&c.name, "units", &c.units))?;
+    }
+    d(ds.add_global_attr_string("Conventions", "CF-1.8"))?;
+    d(ds.add_global_attr_string("title", "wrinkle: final states of the cases of one mesh"))?;
+    d(ds.add_global_attr_string("source", format!("wrinkle {}", env!("CARGO_PKG_VERSION"))))?;
+    atomic_write(path, |tmp| {
+        let mut w = FileWriter::open(tmp).map_err(|e| enc(tmp, e))?;
+        w.set_def(&ds, Version::Offset64Bit, 0).map_err(|e| enc(tmp, e))?;
+        let xs: Vec<f64> = first.x.iter().map(|p| p[0]).collect();
+        let ys: Vec<f64> = first.x.iter().map(|p| p[1]).collect();
+        w.write_var_f64("x", &xs).map_err(|e| enc(tmp, e))?;
+        w.write_var_f64("y", &ys).map_err(|e| enc(tmp, e))?;
+        let conn: Vec<i32> = first.connectivity.iter().flat_map(|c| c.map(|n| n as i32)).collect();
+        w.write_var_i32("connectivity", &conn).map_err(|e| enc(tmp, e))?;
+        let mut fields = Some(first.clone());
+        for i in 0..cases {
+            let f = match fields.take() {
+                Some(f) => f,
+                None => load(i)?,
+            };
+            if f.x.len() != nn || f.connectivity.len() != ne {
+                return Err(enc(tmp, format!("case {i} has {} nodes and {} elements, the first {nn} and {ne}: one file holds one mesh", f.x.len(), f.connectivity.len())));
+            }
+            let rec = |w: &mut FileWriter, name: &str, v: &[f64]| w.write_record_f64(name, i, v).map_err(|e| enc(tmp, e));
+            rec(&mut w, "z", &f.x.iter().map(|p| p[2]).collect::<Vec<_>>())?;
+            for (k, name) in ["u_x", "u_y", "u_z"].iter().enumerate() {
+                rec(&mut w, name, &f.u.iter().map(|u| u[k]).collect::<Vec<_>>())?;
+            }
+            rec(&mut w, "sigma_1", &f.sigma_1)?;
+            rec(&mut w, "sigma_2", &f.sigma_2)?;
+            rec(&mut w, "wrinkle_direction", &f.wrinkle_direction)?;
+            w.write_record_i32("membrane_state", i, &f.membrane_state).map_err(|e| enc(tmp, e))?;
+            for c in columns {
+                match &c.values[i] {
+                    CaseValue::Number(x) => rec(&mut w, &c.name, &[*x])?,
+                    CaseValue::Text(t) => {
+                        let mut bytes = t.as_bytes().to_vec();
+                        bytes.resize(nchar, 0);
+                        w.write_record_u8(&c.name, i, &bytes).map_err(|e| enc(tmp, e))?;
+                    }
+                }
+            }
+        }
+        w.close().map_err(|e| enc(tmp, e))
     })
 }

@@ -152,7 +152,28 @@ impl CaseMetrics {
 /// The summary row of a case: id and scene, every parameter with a column (null where it does
 /// not apply to the scene), the metrics, and the schema version.
 pub fn summary_record(case: &Case, metrics: &CaseMetrics) -> Record {
-    let mut row: Record = vec![("case_id".into(), Cell::Str(Some(case.id.clone()))), ("scene".into(), Cell::Str(Some(case.scene.name().into())))];
+    let mut row: Record = vec![("case_id".into(), Cell::Str(Some(case.id.clone())))];
+    row.extend(parameter_cells(case));
+    row.extend(metrics.cells().into_iter().map(|(k, c)| (k.to_string(), c)));
+    row.push(("schema_version".into(), Cell::U64(Some(SCHEMA_VERSION))));
+    row
+}
+
+/// The numeric metric columns, in summary order, without the sizes of the model and the
+/// thread count (what varies from seed to seed and is worth a statistic).
+pub fn metric_columns() -> Vec<&'static str> {
+    CaseMetrics::setup_failed()
+        .cells()
+        .into_iter()
+        .filter(|(k, c)| matches!(c, Cell::F64(_) | Cell::U64(_)) && !matches!(*k, "n_elements" | "n_dofs" | "threads"))
+        .map(|(k, _)| k)
+        .collect()
+}
+
+/// The scene and every parameter with a column (null where it does not apply to the scene),
+/// as in the summary.
+pub fn parameter_cells(case: &Case) -> Record {
+    let mut row: Record = vec![("scene".into(), Cell::Str(Some(case.scene.name().into())))];
     for (def, v) in case.params.entries() {
         let Some(column) = def.column else { continue };
         let applies = (def.applies)(case.scene);
@@ -164,8 +185,6 @@ pub fn summary_record(case: &Case, metrics: &CaseMetrics) -> Record {
         };
         row.push((column.into(), cell));
     }
-    row.extend(metrics.cells().into_iter().map(|(k, c)| (k.to_string(), c)));
-    row.push(("schema_version".into(), Cell::U64(Some(SCHEMA_VERSION))));
     row
 }
 

@@ -3,6 +3,7 @@
 
 pub mod case;
 pub mod config;
+pub mod ensemble;
 pub mod grid;
 pub mod report;
 pub mod runner;

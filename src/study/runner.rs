@@ -265,6 +265,7 @@ pub fn run(study: &Study, opts: &RunOptions) -> Result<RunStats, StudyError> {
     stats.not_converged = failed.load(Ordering::Relaxed);
     stats.setup_failed = setup.load(Ordering::Relaxed);
     combine(&opts.out, &cases.iter().map(|c| c.id.clone()).collect::<Vec<_>>(), study.output.history, template(study).as_ref())?;
+    super::ensemble::write(&opts.out, study)?;
     super::report::write_report(&opts.out)?;
     stats.wall_s = t0.elapsed().as_secs_f64();
     Ok(stats)
@@ -371,5 +372,6 @@ pub fn merge(inputs: &[PathBuf], out: &Path, force: bool) -> Result<usize, Study
     let study = Study::parse(first, &out.join("study.toml"))?;
     ids.sort();
     combine(out, &ids, have_history || study.output.history, template(&study).as_ref())?;
+    super::ensemble::write(out, &study)?;
     Ok(ids.len())
 }

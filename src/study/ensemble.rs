@@ -1,0 +1,274 @@
+//! Monte Carlo and sensitivity outputs of a study (issue 13), written after every run and
+//! merge from `summary.parquet` and `fields/`:
+//!
+//! - **Groups**: the cases equal in every parameter but the seed. `groups.parquet`, one row per
+//!   group: its parameters, counts and shares of outcomes (stable: converged with no negative
+//!   pivot; unstable: `converged_unstable`; not converged: the rest), the number of states, the
+//!   crest-count histogram (`"count:cases"` pairs), and for every metric column m of the
+//!   summary `m_mean`, `m_std`, `m_ci95` (half-width of the 95 % interval of the mean,
+//!   `post::statistics`) and `m_n`, over the converged cases.
+//! - **States** (`post::census` decides "the same state"): `states.parquet`, one row per
+//!   (group, state), in order of energy: cases and share, energy and its excess over the
+//!   group's lowest, the representative's crest count, wavelength, max |w| and negative
+//!   pivots, and the seeds. `summary.parquet` gains the columns `group` and `state`.
+//! - **One dataset per mesh**: `fields.nc` (or `fields_<nx>x<ny>.nc`, one per mesh when the
+//!   study has several), the per-case fields along a record dimension `case`, every parameter
+//!   as a coordinate (`output::netcdf::write_ensemble`).
+//!
+//! Tolerances of the census: `[census] energy_tol`, `field_tol` (this module's `PARAMS`).
+
+use super::case::{metric_columns, parameter_cells};
+use super::grid::{fnv1a, Case};
+use super::{Study, StudyError};
+use crate::output::netcdf::{read_fields, write_ensemble, CaseColumn, CaseValue};
+use crate::output::parquet::{self, Cell, Record};
+use crate::output::OutputError;
+use crate::param::{checks, InId, Kind, ParamDef, Scope, Value};
+use crate::post::census::{census, Candidate, Rule};
+use crate::post::statistics::sample;
+use polars::prelude::*;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// `[census] energy_tol`.
+pub static ENERGY_TOL: ParamDef = ParamDef {
+    table: "census",
+    key: "energy_tol",
+    column: None,
+    kind: Kind::Float,
+    unit: "",
+    doc: "census of equilibria: cases of a group are one state when their energies agree to this, relative",
+    in_id: InId::Never,
+    scope: Scope::Study,
+    axis: None,
+    range: false,
+    default: |_| Value::Float(2e-5),
+    check: checks::finite_non_negative,
+    applies: checks::every_scene,
+    relevant: checks::always,
+    label: None,
+};
+
+/// `[census] field_tol`.
+pub static FIELD_TOL: ParamDef = ParamDef {
+    key: "field_tol",
+    doc: "census of equilibria: ... and their fields to this, relative (membranes: z, mirror image included; toggle: u)",
+    default: |_| Value::Float(0.1),
+    ..ENERGY_TOL
+};
+
+/// The census parameters, in registry order.
+pub static PARAMS: &[&ParamDef] = &[&ENERGY_TOL, &FIELD_TOL];
+
+/// The group of a case: every id parameter but the seed. Its id is `g-` and the FNV-1a hash of
+/// the canonical text, like a case id.
+pub fn group_of(case: &Case) -> (String, String) {
+    let key: Vec<String> = case.parameters().into_iter().filter(|(k, _)| *k != "seed").map(|(k, v)| format!("{k}={v}")).collect();
+    let key = key.join(";");
+    (format!("g-{:012x}", fnv1a(&key) >> 16), key)
+}
+
+fn enc(path: &Path, e: PolarsError) -> StudyError {
+    StudyError::Output(OutputError::Encode { path: path.to_path_buf(), message: e.to_string() })
+}
+
+/// Values of a column as f64 (integers and booleans converted; null or absent: None).
+fn column_f64(df: &DataFrame, name: &str) -> Vec<Option<f64>> {
+    let Ok(c) = df.column(name) else { return vec![None; df.height()] };
+    match c.cast(&DataType::Float64) {
+        Ok(c) => c.f64().map(|c| (0..c.len()).map(|i| c.get(i)).collect()).unwrap_or_else(|_| vec![None; df.height()]),
+        Err(_) => vec![None; df.height()],
+    }
+}
+
+fn column_str(df: &DataFrame, name: &str) -> Vec<Option<String>> {
+    match df.column(name).ok().and_then(|c| c.str().ok().cloned()) {
+        Some(c) => (0..c.len()).map(|i| c.get(i).map(str::to_string)).collect(),
+        None => vec![None; df.height()],
+    }
+}
+
+/// The census field of a case: the membranes' current z, the toggle's displacements.
+fn census_field(out: &Path, study: &Study, id: &str) -> Option<Vec<f64>> {
+    let f = read_fields(&out.join("fields").join(format!("{id}.nc"))).ok()?;
+    Some(if study.scene.is_membrane() { f.x.iter().zip(&f.u).map(|(x, u)| x[2] + u[2]).collect() } else { f.u.iter().flatten().copied().collect() })
+}
+
+/// What `write` found: groups and states.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct EnsembleStats {
+    /// Groups.
+    pub groups: usize,
+    /// States over all groups.
+    pub states: usize,
+    /// Files `fields*.nc` written.
+    pub datasets: Vec<PathBuf>,
+}
+
+/// Write `groups.parquet`, `states.parquet`, the `group` and `state` columns of
+/// `summary.parquet` and the `fields*.nc` datasets of the output folder `out`.
+pub fn write(out: &Path, study: &Study) -> Result<EnsembleStats, StudyError> {
+    let summary_path = out.join("summary.parquet");
+    let mut df = parquet::read(&summary_path)?;
+    let by_id: BTreeMap<String, Case> = study.cases().into_iter().map(|c| (c.id.clone(), c)).collect();
+    let ids = column_str(&df, "case_id");
+    let outcome = column_str(&df, "outcome");
+    let energy = column_f64(&df, "strain_energy_mJ");
+    let pivots = column_f64(&df, "negative_pivots");
+    let metrics: Vec<(&str, Vec<Option<f64>>)> = metric_columns().into_iter().map(|m| (m, column_f64(&df, m))).collect();
+    let rule = Rule { energy_tol: study.base.f64(&ENERGY_TOL), field_tol: study.base.f64(&FIELD_TOL), mirror: study.scene.is_membrane() };
+
+    // Rows by group, in seed order (then row order).
+    let mut groups: BTreeMap<String, (String, Vec<usize>)> = BTreeMap::new();
+    for (row, id) in ids.iter().enumerate() {
+        let Some(case) = id.as_ref().and_then(|id| by_id.get(id)) else { continue };
+        let (gid, key) = group_of(case);
+        groups.entry(gid).or_insert_with(|| (key, Vec::new())).1.push(row);
+    }
+    let seed_of = |row: usize| ids[row].as_ref().and_then(|id| by_id.get(id)).map_or(0, |c| c.params.u64(&crate::scene::imperfection::SEED));
+    for (_, rows) in groups.values_mut() {
+        rows.sort_by_key(|&r| (seed_of(r), r));
+    }
+    let converged = |row: usize| outcome[row].as_deref().is_some_and(|o| o.starts_with("converged")) && energy[row].is_some_and(f64::is_finite);
+
+    let mut group_col: Vec<Option<String>> = vec![None; df.height()];
+    let mut state_col: Vec<Option<u64>> = vec![None; df.height()];
+    let mut group_records: Vec<Record> = Vec::new();
+    let mut state_records: Vec<Record> = Vec::new();
+    let mut stats = EnsembleStats::default();
+    for (gid, (_, rows)) in &groups {
+        let case = |row: usize| ids[row].as_ref().and_then(|id| by_id.get(id)).expect("grouped rows have cases");
+        let params = parameter_cells(case(rows[0])).into_iter().filter(|(k, _)| k != "seed");
+        // The census of the converged cases.
+        let members: Vec<usize> = rows.iter().copied().filter(|&r| converged(r)).collect();
+        let fields: Vec<Option<Vec<f64>>> = if study.output.fields { members.iter().map(|&r| census_field(out, study, ids[r].as_deref().unwrap_or(""))).collect() } else { vec![None; members.len()] };
+        let candidates: Vec<Candidate> = members.iter().zip(&fields).map(|(&r, f)| Candidate { energy: energy[r].unwrap_or(f64::NAN), field: f.as_deref(), negative_pivots: pivots[r].map(|p| p as u64) }).collect();
+        let states = census(&candidates, &rule);
+        let n_states = states.iter().max().map_or(0, |s| s + 1);
+        for (&r, &s) in members.iter().zip(&states) {
+            state_col[r] = Some(s as u64);
+        }
+        for &r in rows {
+            group_col[r] = Some(gid.clone());
+        }
+        // The group row.
+        let stable = members.iter().filter(|&&r| pivots[r] == Some(0.0)).count();
+        let unstable = rows.iter().filter(|&&r| outcome[r].as_deref() == Some("converged_unstable")).count();
+        let n = rows.len();
+        let mut histogram: BTreeMap<u64, usize> = BTreeMap::new();
+        let crest = metrics.iter().find(|(m, _)| *m == "wrinkle_count").map(|(_, v)| v);
+        for &r in &members {
+            if let Some(c) = crest.and_then(|v| v[r]) {
+                *histogram.entry(c as u64).or_default() += 1;
+            }
+        }
+        let share = |k: usize| Cell::F64(Some(k as f64 / n as f64));
+        let mut g: Record = vec![("group".into(), Cell::Str(Some(gid.clone())))];
+        g.extend(params.clone());
+        g.extend([
+            ("n_cases".to_string(), Cell::U64(Some(n as u64))),
+            ("n_converged".into(), Cell::U64(Some(members.len() as u64))),
+            ("share_stable".into(), share(stable)),
+            ("share_unstable".into(), share(unstable)),
+            ("share_not_converged".into(), share(n - members.len())),
+            ("n_states".into(), Cell::U64(Some(n_states as u64))),
+            ("wrinkle_count_histogram".into(), Cell::Str(Some(histogram.iter().map(|(c, k)| format!("{c}:{k}")).collect::<Vec<_>>().join(" ")))),
+        ]);
+        for (m, values) in &metrics {
+            let s = sample(members.iter().filter_map(|&r| values[r]));
+            g.push((format!("{m}_mean"), Cell::F64(s.mean)));
+            g.push((format!("{m}_std"), Cell::F64(s.std)));
+            g.push((format!("{m}_ci95"), Cell::F64(s.ci95)));
+            g.push((format!("{m}_n"), Cell::U64(Some(s.n as u64))));
+        }
+        group_records.push(g);
+        // The state rows.
+        let lowest = candidates.iter().map(|c| c.energy).fold(f64::INFINITY, f64::min);
+        for s in 0..n_states {
+            let of: Vec<usize> = members.iter().zip(&states).filter(|(_, &t)| t == s).map(|(&r, _)| r).collect();
+            let rep = *of.iter().min_by(|&&a, &&b| energy[a].unwrap_or(f64::NAN).total_cmp(&energy[b].unwrap_or(f64::NAN))).expect("a state has a case");
+            let value = |name: &str| metrics.iter().find(|(m, _)| *m == name).and_then(|(_, v)| v[rep]);
+            let e = energy[rep].unwrap_or(f64::NAN);
+            let mut st: Record = vec![("group".into(), Cell::Str(Some(gid.clone()))), ("state".into(), Cell::U64(Some(s as u64)))];
+            st.extend(params.clone());
+            st.extend([
+                ("n_cases".to_string(), Cell::U64(Some(of.len() as u64))),
+                ("share".into(), Cell::F64(Some(of.len() as f64 / members.len() as f64))),
+                ("strain_energy_mJ".into(), Cell::F64(Some(e))),
+                ("energy_above_lowest".into(), Cell::F64(Some((e - lowest) / lowest.abs()))),
+                ("wrinkle_count".into(), Cell::U64(value("wrinkle_count").map(|c| c as u64))),
+                ("wavelength_mm".into(), Cell::F64(value("wavelength_mm"))),
+                ("max_abs_w_mm".into(), Cell::F64(value("max_abs_w_mm"))),
+                ("negative_pivots".into(), Cell::U64(pivots[rep].map(|p| p as u64))),
+                ("representative".into(), Cell::Str(ids[rep].clone())),
+                ("seeds".into(), Cell::Str(Some(of.iter().map(|&r| seed_of(r).to_string()).collect::<Vec<_>>().join(" ")))),
+            ]);
+            state_records.push(st);
+        }
+        stats.states += n_states;
+    }
+    stats.groups = groups.len();
+    let write_records = |name: &str, records: &[Record]| -> Result<(), StudyError> {
+        let path = out.join(name);
+        let mut frame = if records.is_empty() { DataFrame::empty() } else { parquet::frame(records).map_err(|e| enc(&path, e))? };
+        parquet::write(&path, &mut frame)?;
+        Ok(())
+    };
+    write_records("groups.parquet", &group_records)?;
+    write_records("states.parquet", &state_records)?;
+    // The summary with its group and state (replacing those of an earlier pass).
+    for name in ["group", "state"] {
+        if df.column(name).is_ok() {
+            df = df.drop(name).map_err(|e| enc(&summary_path, e))?;
+        }
+    }
+    df.with_column(Column::new("group".into(), group_col)).map_err(|e| enc(&summary_path, e))?;
+    df.with_column(Column::new("state".into(), state_col.clone())).map_err(|e| enc(&summary_path, e))?;
+    parquet::write(&summary_path, &mut df)?;
+    if study.output.fields {
+        stats.datasets = write_datasets(out, &df, &by_id, &state_col)?;
+    }
+    Ok(stats)
+}
+
+/// `fields.nc` (one mesh) or `fields_<nx>x<ny>.nc` (one per mesh): the cases with a field file.
+fn write_datasets(out: &Path, df: &DataFrame, by_id: &BTreeMap<String, Case>, state: &[Option<u64>]) -> Result<Vec<PathBuf>, StudyError> {
+    let ids = column_str(df, "case_id");
+    let mut meshes: BTreeMap<(usize, usize), Vec<usize>> = BTreeMap::new();
+    for (row, id) in ids.iter().enumerate() {
+        let Some(case) = id.as_ref().and_then(|id| by_id.get(id)) else { continue };
+        if out.join("fields").join(format!("{}.nc", case.id)).is_file() {
+            meshes.entry(case.mesh()).or_default().push(row);
+        }
+    }
+    let mut written = Vec::new();
+    let several = meshes.len() > 1;
+    for ((nx, ny), rows) in &meshes {
+        let path = out.join(if several { format!("fields_{nx}x{ny}.nc") } else { "fields.nc".to_string() });
+        let mut columns: Vec<CaseColumn> = Vec::new();
+        let cells: Vec<Record> = rows.iter().map(|&r| parameter_cells(&by_id[ids[r].as_deref().unwrap_or("")])).collect();
+        let text = |c: &Cell| match c {
+            Cell::Str(v) => CaseValue::Text(v.clone().unwrap_or_default()),
+            Cell::F64(v) => CaseValue::Number(v.unwrap_or(f64::NAN)),
+            Cell::U64(v) => CaseValue::Number(v.map_or(f64::NAN, |x| x as f64)),
+            Cell::Bool(v) => CaseValue::Number(v.map_or(f64::NAN, |x| if x { 1.0 } else { 0.0 })),
+        };
+        columns.push(CaseColumn { name: "case_id".into(), units: "1".into(), coordinate: true, values: rows.iter().map(|&r| CaseValue::Text(ids[r].clone().unwrap_or_default())).collect() });
+        for (j, (name, _)) in cells[0].iter().enumerate() {
+            let def = crate::param::registry().into_iter().find(|d| d.column == Some(name.as_str()));
+            let units = def.map_or("1", |d| if d.unit.is_empty() { "1" } else { d.unit });
+            columns.push(CaseColumn { name: name.clone(), units: units.into(), coordinate: true, values: cells.iter().map(|c| text(&c[j].1)).collect() });
+        }
+        let number = |name: &str| column_f64(df, name);
+        for (name, units) in [("strain_energy_mJ", "mJ"), ("wrinkle_count", "1"), ("wavelength_mm", "mm"), ("max_abs_w_mm", "mm"), ("negative_pivots", "1")] {
+            let v = number(name);
+            columns.push(CaseColumn { name: name.into(), units: units.into(), coordinate: false, values: rows.iter().map(|&r| CaseValue::Number(v[r].unwrap_or(f64::NAN))).collect() });
+        }
+        columns.push(CaseColumn { name: "state".into(), units: "1".into(), coordinate: false, values: rows.iter().map(|&r| CaseValue::Number(state[r].map_or(f64::NAN, |s| s as f64))).collect() });
+        let outcome = column_str(df, "outcome");
+        columns.push(CaseColumn { name: "outcome".into(), units: "1".into(), coordinate: false, values: rows.iter().map(|&r| CaseValue::Text(outcome[r].clone().unwrap_or_default())).collect() });
+        write_ensemble(&path, &columns, rows.len(), |i| read_fields(&out.join("fields").join(format!("{}.nc", ids[rows[i]].as_deref().unwrap_or("")))))?;
+        written.push(path);
+    }
+    Ok(written)
+}
