@@ -13,11 +13,14 @@
 //!
 //! Without fields (a study with `[output] fields = false`) energy and inertia decide.
 //!
-//! Defaults (`study::ensemble`), measured on 20 seeds of the sheared sheet at 8 mm (δ = 3 mm):
+//! Defaults (`study::ensemble`), measured on the sheared sheet. 20 seeds at 8 mm (δ = 3 mm):
 //! cases with the same crest pattern differ in energy by up to 9e-6 relative (each seed is its
 //! own imperfect sheet) and in field by up to 0.09; distinct patterns differ by 1.6e-4 and
 //! 0.36 (same crest count) or 3.7e-4 and 1.3 (another crest count), and patterns of one crest
-//! count 1.7e-5 apart by 0.17–0.6. So energy_tol = 2e-5 and field_tol = 0.1.
+//! count only 1.7e-5 apart in energy differ by 0.17–0.6 in field. 6 seeds at 10 mm (δ = 2 and
+//! 3 mm): one pattern (field within 0.008) spreads over 3.5e-5 in energy, and two patterns
+//! 2.6e-5 apart differ by 0.37 in field. The field decides; the energy is a guard: so
+//! field_tol = 0.1 and energy_tol = 1e-4.
 //!
 //! **Clustering.** Cases are taken in order of increasing energy (ties by their order in the
 //! input); each joins the first existing state whose representative — its lowest-energy case

@@ -42,7 +42,7 @@ pub static ENERGY_TOL: ParamDef = ParamDef {
     scope: Scope::Study,
     axis: None,
     range: false,
-    default: |_| Value::Float(2e-5),
+    default: |_| Value::Float(1e-4),
     check: checks::finite_non_negative,
     applies: checks::every_scene,
     relevant: checks::always,
@@ -73,7 +73,7 @@ fn enc(path: &Path, e: PolarsError) -> StudyError {
 }
 
 /// Values of a column as f64 (integers and booleans converted; null or absent: None).
-fn column_f64(df: &DataFrame, name: &str) -> Vec<Option<f64>> {
+pub(crate) fn column_f64(df: &DataFrame, name: &str) -> Vec<Option<f64>> {
     let Ok(c) = df.column(name) else { return vec![None; df.height()] };
     match c.cast(&DataType::Float64) {
         Ok(c) => c.f64().map(|c| (0..c.len()).map(|i| c.get(i)).collect()).unwrap_or_else(|_| vec![None; df.height()]),
@@ -81,7 +81,7 @@ fn column_f64(df: &DataFrame, name: &str) -> Vec<Option<f64>> {
     }
 }
 
-fn column_str(df: &DataFrame, name: &str) -> Vec<Option<String>> {
+pub(crate) fn column_str(df: &DataFrame, name: &str) -> Vec<Option<String>> {
     match df.column(name).ok().and_then(|c| c.str().ok().cloned()) {
         Some(c) => (0..c.len()).map(|i| c.get(i).map(str::to_string)).collect(),
         None => vec![None; df.height()],

@@ -291,6 +291,7 @@ pub fn write_report(out: &Path) -> Result<(), StudyError> {
     }
 
     models_side_by_side(&mut md, &done, &rows);
+    monte_carlo(&mut md, out, &plots, &done, &mut figures)?;
 
     // Colour maps of w and section profiles (membranes).
     if let Some((lx, ly, line)) = membrane_section(study.scene, study.output.section_at) {
@@ -420,5 +421,205 @@ pub fn write_report(out: &Path) -> Result<(), StudyError> {
         }
     }
     crate::output::atomic_write_text(&out.join("report.md"), &md)?;
+    Ok(())
+}
+
+/// `a ± b` with `p` decimals, or – without a mean.
+fn mean_ci(mean: Option<f64>, ci: Option<f64>, p: usize) -> String {
+    match (mean, ci) {
+        (Some(m), Some(c)) => format!("{m:.p$} ± {c:.p$}"),
+        (Some(m), None) => format!("{m:.p$}"),
+        _ => "–".into(),
+    }
+}
+
+/// Issue 13's sections: groups (cases equal but for the seed) with their statistics, the
+/// census of states, histograms, metrics against the swept parameters, and how the means and
+/// state shares settle as seeds are added (`study::ensemble` writes the files read here).
+fn monte_carlo(md: &mut String, out: &Path, plots: &Path, done: &[&Case], figures: &mut Vec<String>) -> Result<(), StudyError> {
+    use super::ensemble::{column_f64, column_str, group_of};
+    use crate::post::statistics::sample;
+    let (groups_path, states_path) = (out.join("groups.parquet"), out.join("states.parquet"));
+    if !groups_path.is_file() || !states_path.is_file() {
+        return Ok(());
+    }
+    let groups = parquet::read(&groups_path)?;
+    if groups.height() == 0 || column_f64(&groups, "n_cases").iter().all(|n| n.unwrap_or(0.0) < 2.0) {
+        return Ok(());
+    }
+    let states = parquet::read(&states_path)?;
+    let summary = parquet::read(&out.join("summary.parquet"))?;
+    // A group's label: its parameters that vary across the study, the seed excepted.
+    let vary: Vec<&str> = varying(done).into_iter().filter(|k| *k != "seed").collect();
+    let mut label: BTreeMap<String, String> = BTreeMap::new();
+    for c in done {
+        label.entry(group_of(c).0).or_insert_with(|| label_of(c, &vary));
+    }
+    let gid = column_str(&groups, "group");
+    let g = |name: &str| column_f64(&groups, name);
+    let (n, conv, stable, unstable, nc, nstates) = (g("n_cases"), g("n_converged"), g("share_stable"), g("share_unstable"), g("share_not_converged"), g("n_states"));
+    let hist = column_str(&groups, "wrinkle_count_histogram");
+    let stat = |m: &str, i: usize| (g(&format!("{m}_mean"))[i], g(&format!("{m}_ci95"))[i]);
+    let _ = writeln!(md, "\n## Monte Carlo: groups\n");
+    let _ = writeln!(md, "A group is the cases equal in every parameter but the seed (`groups.parquet`). Means over its converged cases ± the half-width of the 95 % confidence interval of the mean (Student's t). Stable: converged with no negative pivot.\n");
+    let _ = writeln!(md, "| group | parameters | cases | converged | stable / unstable / not converged | states | crest counts (count:cases) | crests | wavelength (mm) | max abs w (mm) | strain energy (mJ) |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|");
+    for i in 0..groups.height() {
+        let id = gid[i].clone().unwrap_or_default();
+        let (wc, wl, mw, en) = (stat("wrinkle_count", i), stat("wavelength_mm", i), stat("max_abs_w_mm", i), stat("strain_energy_mJ", i));
+        let _ = writeln!(
+            md,
+            "| `{id}` | {} | {} | {} | {:.2} / {:.2} / {:.2} | {} | {} | {} | {} | {} | {} |",
+            label.get(&id).cloned().unwrap_or_default(),
+            n[i].unwrap_or(0.0),
+            conv[i].unwrap_or(0.0),
+            stable[i].unwrap_or(0.0),
+            unstable[i].unwrap_or(0.0),
+            nc[i].unwrap_or(0.0),
+            nstates[i].unwrap_or(0.0),
+            hist[i].clone().unwrap_or_default(),
+            mean_ci(wc.0, wc.1, 2),
+            mean_ci(wl.0, wl.1, 1),
+            mean_ci(mw.0, mw.1, 3),
+            mean_ci(en.0, en.1, 4),
+        );
+    }
+    // The census.
+    let _ = writeln!(md, "\n## Monte Carlo: states\n");
+    let _ = writeln!(md, "The equilibria each group's seeds reached (`states.parquet`; the rule: `post::census`). Energy above the group's lowest, relative.\n");
+    let _ = writeln!(md, "| group | state | cases (share) | energy above lowest | crests | wavelength (mm) | max abs w (mm) | neg. pivots | seeds |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
+    let sg = column_str(&states, "group");
+    let s = |name: &str| column_f64(&states, name);
+    let (st, sn, share, above, crests, wl, mw, piv) = (s("state"), s("n_cases"), s("share"), s("energy_above_lowest"), s("wrinkle_count"), s("wavelength_mm"), s("max_abs_w_mm"), s("negative_pivots"));
+    let seeds = column_str(&states, "seeds");
+    let opt = |v: Option<f64>, p: usize| v.map_or("–".to_string(), |x| format!("{x:.p$}"));
+    for i in 0..states.height() {
+        let _ = writeln!(
+            md,
+            "| `{}` | {} | {} ({:.2}) | {:.2e} | {} | {} | {} | {} | {} |",
+            sg[i].clone().unwrap_or_default(),
+            opt(st[i], 0),
+            opt(sn[i], 0),
+            share[i].unwrap_or(f64::NAN),
+            above[i].unwrap_or(f64::NAN),
+            opt(crests[i], 0),
+            opt(wl[i], 1),
+            opt(mw[i], 3),
+            opt(piv[i], 0),
+            seeds[i].clone().unwrap_or_default(),
+        );
+    }
+    // Per group, in seed order: histograms and running statistics.
+    let (rg, rs) = (column_str(&summary, "group"), column_f64(&summary, "seed"));
+    let (rc, re, rstate) = (column_f64(&summary, "wrinkle_count"), column_f64(&summary, "strain_energy_mJ"), column_f64(&summary, "state"));
+    let mut convergence = String::new();
+    for (k, id) in gid.iter().flatten().enumerate().take(MAX_FIGURES) {
+        let mut rows: Vec<usize> = (0..summary.height()).filter(|&r| rg[r].as_deref() == Some(id.as_str())).collect();
+        rows.sort_by(|&a, &b| rs[a].unwrap_or(0.0).total_cmp(&rs[b].unwrap_or(0.0)));
+        if rows.len() < 2 {
+            continue;
+        }
+        let tag = format!("{k:02}_{}", &id[2..]);
+        let mut counts: BTreeMap<u64, usize> = BTreeMap::new();
+        for &r in &rows {
+            if let Some(c) = rc[r] {
+                *counts.entry(c as u64).or_default() += 1;
+            }
+        }
+        let energies: Vec<f64> = rows.iter().filter_map(|&r| re[r]).filter(|e| e.is_finite()).collect();
+        let lbl = label.get(id).cloned().unwrap_or_default();
+        if !counts.is_empty() {
+            let name = format!("mc_crests_{tag}.png");
+            let pts: Vec<(f64, f64)> = counts.iter().map(|(c, k)| (*c as f64, *k as f64)).collect();
+            line_chart(&plots.join(&name), &Axes { title: &format!("crest count over the seeds, {lbl}"), x_label: "crests along the section", y_label: "cases", log_x: false, log_y: false }, &[Series { label: id.clone(), points: pts, markers: true, line: true }])?;
+            figures.push(name);
+        }
+        if energies.len() >= 2 {
+            let (lo, hi) = energies.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &e| (a.min(e), b.max(e)));
+            let bins = 10usize;
+            let width = ((hi - lo) / bins as f64).max(f64::MIN_POSITIVE);
+            let mut h = vec![0usize; bins];
+            for e in &energies {
+                h[(((e - lo) / width) as usize).min(bins - 1)] += 1;
+            }
+            let pts: Vec<(f64, f64)> = h.iter().enumerate().map(|(b, k)| (lo + (b as f64 + 0.5) * width, *k as f64)).collect();
+            let name = format!("mc_energy_{tag}.png");
+            line_chart(&plots.join(&name), &Axes { title: &format!("strain energy over the seeds, {lbl}"), x_label: "strain energy (mJ)", y_label: "cases", log_x: false, log_y: false }, &[Series { label: id.clone(), points: pts, markers: true, line: true }])?;
+            figures.push(name);
+        }
+        // Running mean ± CI of the crest count, and the running share of state 0.
+        let (mut mean, mut upper, mut lower, mut share0) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        for m in 2..=rows.len() {
+            let first = &rows[..m];
+            let sm = sample(first.iter().filter_map(|&r| rc[r]));
+            if let (Some(mu), Some(ci)) = (sm.mean, sm.ci95) {
+                mean.push((m as f64, mu));
+                upper.push((m as f64, mu + ci));
+                lower.push((m as f64, mu - ci));
+            }
+            share0.push((m as f64, first.iter().filter(|&&r| rstate[r] == Some(0.0)).count() as f64 / m as f64));
+        }
+        if !mean.is_empty() {
+            let name = format!("mc_convergence_{tag}.png");
+            let series = [
+                Series { label: "mean crest count".into(), points: mean.clone(), markers: false, line: true },
+                Series { label: "+ 95 % CI".into(), points: upper.clone(), markers: false, line: true },
+                Series { label: "- 95 % CI".into(), points: lower.clone(), markers: false, line: true },
+            ];
+            line_chart(&plots.join(&name), &Axes { title: &format!("crest count as seeds are added, {lbl}"), x_label: "seeds (in seed order)", y_label: "crests", log_x: false, log_y: false }, &series)?;
+            figures.push(name);
+            let name = format!("mc_state_share_{tag}.png");
+            line_chart(&plots.join(&name), &Axes { title: &format!("share of the lowest state as seeds are added, {lbl}"), x_label: "seeds (in seed order)", y_label: "share of state 0", log_x: false, log_y: false }, &[Series { label: "state 0".into(), points: share0.clone(), markers: false, line: true }])?;
+            figures.push(name);
+        }
+        let at = |m: usize| -> String {
+            let i = mean.iter().position(|p| p.0 as usize == m);
+            match i {
+                Some(i) => format!("{:.2} ± {:.2}, {:.2}", mean[i].1, upper[i].1 - mean[i].1, share0.iter().find(|p| p.0 as usize == m).map_or(f64::NAN, |p| p.1)),
+                None => "–".into(),
+            }
+        };
+        let _ = writeln!(convergence, "| `{id}` | {lbl} | {} | {} | {} | {} | {} |", at(5), at(10), at(20), at(40), at(rows.len()));
+    }
+    if !convergence.is_empty() {
+        let _ = writeln!(md, "\n## Monte Carlo: convergence\n");
+        let _ = writeln!(md, "Mean crest count ± 95 % CI, and the share of the lowest state, after the first n seeds (in seed order). The interval narrows as 1/√n; when it is below the resolution you need, enough seeds have run.\n");
+        let _ = writeln!(md, "| group | parameters | n = 5 | n = 10 | n = 20 | n = 40 | all |\n|---|---|---|---|---|---|---|");
+        md.push_str(&convergence);
+    }
+    // Metrics against each swept numeric parameter, one series per other combination.
+    for key in &vary {
+        let xs: Vec<Option<f64>> = column_f64(&groups, key);
+        // A numeric parameter with at least two values (text parameters read as all-null).
+        if xs.iter().flatten().map(|x| x.to_bits()).collect::<std::collections::BTreeSet<_>>().len() < 2 {
+            continue;
+        }
+        let others: Vec<&str> = vary.iter().copied().filter(|k| k != key).collect();
+        for (metric, unit) in [("wavelength_mm", "wavelength (mm)"), ("wrinkle_count", "crests"), ("max_abs_w_mm", "max abs w (mm)")] {
+            let (mu, ci) = (g(&format!("{metric}_mean")), g(&format!("{metric}_ci95")));
+            let mut by: BTreeMap<String, Vec<(f64, f64, f64)>> = BTreeMap::new();
+            for i in 0..groups.height() {
+                let (Some(x), Some(m)) = (xs[i], mu[i]) else { continue };
+                let c = done.iter().find(|c| gid[i].as_deref() == Some(group_of(c).0.as_str()));
+                let other = c.map(|c| label_of(c, &others)).unwrap_or_default();
+                by.entry(other).or_default().push((x, m, ci[i].unwrap_or(0.0)));
+            }
+            if by.is_empty() {
+                continue;
+            }
+            let mut series = Vec::new();
+            for (other, mut pts) in by {
+                pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+                let name = if other.is_empty() { "mean".to_string() } else { other };
+                series.push(Series { label: name.clone(), points: pts.iter().map(|p| (p.0, p.1)).collect(), markers: true, line: true });
+                series.push(Series { label: format!("{name} ± 95 % CI"), points: pts.iter().map(|p| (p.0, p.1 + p.2)).collect(), markers: false, line: true });
+                series.push(Series { label: String::new(), points: pts.iter().map(|p| (p.0, p.1 - p.2)).collect(), markers: false, line: true });
+            }
+            let name = format!("mc_{metric}_vs_{key}.png");
+            line_chart(&plots.join(&name), &Axes { title: &format!("{unit} against {key}, mean over seeds ± 95 % CI"), x_label: key, y_label: unit, log_x: false, log_y: false }, &series)?;
+            figures.push(name);
+        }
+    }
     Ok(())
 }
