@@ -55,7 +55,8 @@ enum Command {
         #[arg(long)]
         force: bool,
     },
-    /// Rewrite report.md and plots/ of an output folder (e.g. after `merge`).
+    /// Rewrite groups.parquet, states.parquet, fields.nc, report.md and plots/ of an output
+    /// folder (e.g. one written by an older wrinkle).
     Report {
         /// The output folder of a study run.
         out: PathBuf,
@@ -127,7 +128,10 @@ fn main() -> ExitCode {
                 }
             }
         }
-        Command::Report { out } => match wrinkle::study::report::write_report(&out) {
+        Command::Report { out } => match wrinkle::study::Study::load(&out.join("study.toml"))
+            .and_then(|study| wrinkle::study::ensemble::write(&out, &study))
+            .and_then(|_| wrinkle::study::report::write_report(&out))
+        {
             Err(e) => fail(e),
             Ok(()) => {
                 eprintln!("wrote {}", out.join("report.md").display());

@@ -214,7 +214,11 @@ pub fn write_ensemble(path: &Path, columns: &[CaseColumn], cases: usize, mut loa
     d(ds.add_var_attr_string("membrane_state", "coordinates", &coordinates))?;
     for c in columns {
         match c.values.first() {
-            Some(CaseValue::Text(_)) => d(ds.add_var_u8(&c.name, &["case", "nchar"]))?,
+            Some(CaseValue::Text(_)) => {
+                d(ds.add_var_u8(&c.name, &["case", "nchar"]))?;
+                // CF: xarray decodes the character array to str.
+                d(ds.add_var_attr_string(&c.name, "_Encoding", "utf-8"))?;
+            }
             _ => d(ds.add_var_f64(&c.name, &["case"]))?,
         }
         d(ds.add_var_attr_string(&c.name, "units", &c.units))?;

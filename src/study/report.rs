@@ -613,8 +613,8 @@ fn monte_carlo(md: &mut String, out: &Path, plots: &Path, done: &[&Case], figure
                 pts.sort_by(|a, b| a.0.total_cmp(&b.0));
                 let name = if other.is_empty() { "mean".to_string() } else { other };
                 series.push(Series { label: name.clone(), points: pts.iter().map(|p| (p.0, p.1)).collect(), markers: true, line: true });
-                series.push(Series { label: format!("{name} ± 95 % CI"), points: pts.iter().map(|p| (p.0, p.1 + p.2)).collect(), markers: false, line: true });
-                series.push(Series { label: String::new(), points: pts.iter().map(|p| (p.0, p.1 - p.2)).collect(), markers: false, line: true });
+                series.push(Series { label: format!("{name} + 95 % CI"), points: pts.iter().map(|p| (p.0, p.1 + p.2)).collect(), markers: false, line: true });
+                series.push(Series { label: format!("{name} - 95 % CI"), points: pts.iter().map(|p| (p.0, p.1 - p.2)).collect(), markers: false, line: true });
             }
             let name = format!("mc_{metric}_vs_{key}.png");
             line_chart(&plots.join(&name), &Axes { title: &format!("{unit} against {key}, mean over seeds ± 95 % CI"), x_label: key, y_label: unit, log_x: false, log_y: false }, &series)?;

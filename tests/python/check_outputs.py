@@ -46,6 +46,32 @@ def main(out: str, expected_cases: int) -> None:
             assert ds["sigma_1"].attrs["units"] == "MPa"
             assert (ds["sigma_1"] >= ds["sigma_2"]).all()
             assert ds.attrs["Conventions"].startswith("CF")
+    # Monte Carlo outputs: groups and states agree with the summary, and one dataset holds
+    # every case of the mesh with the parameters as coordinates.
+    groups = pl.read_parquet(os.path.join(out, "groups.parquet"))
+    states = pl.read_parquet(os.path.join(out, "states.parquet"))
+    assert groups["n_cases"].sum() == expected_cases
+    assert set(summary["group"].to_list()) == set(groups["group"].to_list())
+    assert states["n_cases"].sum() == groups["n_converged"].sum() == summary["state"].count()
+    for m in ["strain_energy_mJ_mean", "strain_energy_mJ_std", "strain_energy_mJ_ci95", "share_stable", "n_states"]:
+        assert m in groups.columns, m
+    joined = summary.join(states.select(["group", "state", "n_cases"]), on=["group", "state"], how="inner")
+    assert joined.height == summary["state"].count()
+    datasets = sorted(glob.glob(os.path.join(out, "fields*.nc")))
+    assert datasets, "fields.nc"
+    stacked = 0
+    for f in datasets:
+        with xr.open_dataset(f) as ds:
+            stacked += ds.sizes["case"]
+            assert "seed" in ds.coords and "case_id" in ds.coords
+            assert ds["u_z"].dims == ("case", "node") and ds["sigma_1"].dims == ("case", "element")
+            key = "load_N" if ds["load_N"].notnull().any() else "delta_mm"
+            mean = ds[["u_z", "strain_energy_mJ"]].groupby(key).mean("case")
+            assert mean.sizes[key] == len(set(ds[key].values.tolist()))
+            ids = [v.decode() if isinstance(v, bytes) else str(v) for v in ds["case_id"].values]
+            energy = summary.filter(pl.col("case_id") == ids[0])["strain_energy_mJ"][0]
+            assert abs(float(ds["strain_energy_mJ"].values[0]) - energy) <= 1e-12 * abs(energy)
+    assert stacked == len(fields), f"{stacked} cases in {datasets}, {len(fields)} field files"
     tf = summary.filter(pl.col("element") == "membrane_tf") if "element" in summary.columns else summary.clear()
     if tf.height:
         # The tension field: in-plane columns and estimates present, no measured wrinkles.
