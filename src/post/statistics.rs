@@ -30,8 +30,12 @@ pub fn student_t_975(dof: usize) -> f64 {
     if dof <= T975.len() {
         return T975[dof - 1];
     }
+    cornish_fisher_975(dof as f64)
+}
+
+/// t₀.₉₇₅(v) from the first three terms of the Cornish–Fisher expansion in 1/v.
+fn cornish_fisher_975(v: f64) -> f64 {
     let z: f64 = 1.959963984540054;
-    let v = dof as f64;
     let (z3, z5, z7) = (z.powi(3), z.powi(5), z.powi(7));
     z + (z3 + z) / (4.0 * v) + (5.0 * z5 + 16.0 * z3 + 3.0 * z) / (96.0 * v * v) + (3.0 * z7 + 19.0 * z5 + 17.0 * z3 - 15.0 * z) / (384.0 * v * v * v)
 }
@@ -59,9 +63,7 @@ mod tests {
     fn the_expansion_continues_the_table() {
         // t₀.₉₇₅(30) = 2.042272 (tables); the expansion at 30 must agree to 1e-5, and approach
         // the normal quantile.
-        let z = 1.959963984540054;
-        let v = 30.0;
-        let e = z + (z * z * z + z) / (4.0 * v) + (5.0 * z.powi(5) + 16.0 * z.powi(3) + 3.0 * z) / (96.0 * v * v) + (3.0 * z.powi(7) + 19.0 * z.powi(5) + 17.0 * z.powi(3) - 15.0 * z) / (384.0 * v * v * v);
+        let e = cornish_fisher_975(30.0);
         assert!((e - 2.042272).abs() < 1e-5, "{e}");
         // t₀.₉₇₅(40) = 2.021075, t₀.₉₇₅(120) = 1.979930 (tables).
         assert!((student_t_975(40) - 2.021075).abs() < 2e-6, "{}", student_t_975(40));
