@@ -127,3 +127,26 @@ fn the_imperfection_modes_put_the_same_offsets_into_the_reference_or_the_start()
     assert!(wg.abs() < 1e-20, "a stress-free reference stores nothing: {wg}");
     assert!(wd > 1e-9, "a displaced flat sheet is strained: {wd}");
 }
+
+#[test]
+fn the_central_metrics_of_the_sheared_sheet_agree_with_each_other_and_with_the_tension_field() {
+    // 8 mm shell, hybrid. Tension-field theory puts the crests along the tension lines at 45°
+    // in the centre; the spectrum's dominant wavelength and the central crest spacing measure
+    // one wavelength two ways; the energy parts add up to the strain energy.
+    use wrinkle::post::wrinkles::{central_crests, crest_angle, dominant_wavelength, energy_parts, prominent_crests};
+    let m = Membrane { nx: 48, ny: 16, ..Membrane::shear() };
+    let (model, mut state) = m.build().unwrap();
+    let report = solve(&model, &SolverSettings::default(), &mut state, 1.0).unwrap();
+    assert!(report.converged());
+    let z: Vec<f64> = (0..model.mesh.n_nodes()).map(|n| state.position(&model, n)[2]).collect();
+    let profile = section_profile(&z, m.nx, m.ny, m.lx, m.ly, SectionLine::AtY(64.0));
+    let central = central_crests(&profile);
+    let dominant = dominant_wavelength(&profile).unwrap();
+    let angle = crest_angle(&model, &state, |c| (c[0] - 190.0).abs() <= 95.0 && (c[1] - 64.0).abs() <= 32.0).unwrap();
+    let parts = energy_parts(&model, &state);
+    eprintln!("crests {} (central {}), spacing {:?} mm, dominant {dominant:.2} mm, amplitude {:?} mm, angle {angle:.2} deg, parts {parts:?} mJ", prominent_crests(&profile, 0.05).len(), central.count, central.spacing, central.amplitude);
+    assert!((angle - 45.0).abs() < 5.0, "crests along the tension lines: {angle}");
+    assert!((dominant / central.spacing.unwrap() - 1.0).abs() < 0.1, "{dominant} against {:?}", central.spacing);
+    assert!(((parts.iter().sum::<f64>()) / report.strain_energy - 1.0).abs() < 1e-9);
+    assert!(parts[1] > 0.0 && parts[1] < 0.01 * parts[0], "a wrinkled membrane stores little bending energy: {parts:?}");
+}

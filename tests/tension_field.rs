@@ -120,3 +120,20 @@ fn every_method_reaches_the_same_tension_field() {
         assert!((e / energies[0].1 - 1.0).abs() < 1e-7, "{m:?}: {e} against Newton's {}", energies[0].1);
     }
 }
+
+#[test]
+fn the_edge_reaction_is_the_derivative_of_the_energy_with_respect_to_delta() {
+    // Displacement control: the reaction of the moved edge is dW/dδ (virtual work), here by a
+    // central difference over δ ± 0.01 mm on the tension field, whose state is smooth in δ.
+    use wrinkle::post::wrinkles::prescribed_reaction;
+    let tf = Membrane { nx: 38, ny: 13, formulation: Formulation::MembraneTf, ..Membrane::shear() };
+    let (model, mut state) = tf.build().unwrap();
+    let st = SolverSettings { method: Method::Newton, ..SolverSettings::default() };
+    assert!(solve(&model, &st, &mut state, 1.0).unwrap().converged());
+    let reaction = prescribed_reaction(&model, &state, wrinkle::model::dofs::UX);
+    let h = 0.01;
+    let energy = |delta: f64| solve_membrane(&Membrane { delta, ..tf }, Method::Newton).2;
+    let fd = (energy(tf.delta + h) - energy(tf.delta - h)) / (2.0 * h);
+    eprintln!("edge reaction {reaction:.6} N, dW/d delta {fd:.6} N");
+    assert!((reaction / fd - 1.0).abs() < 1e-4, "{reaction} against {fd}");
+}

@@ -10,6 +10,10 @@
 //!   section's max |w| (maxima with w > 0, minima with w < 0; a flat run counts once).
 //!   `wrinkle_count` = number of crests; `wavelength_mm` = 2 × the mean distance between
 //!   consecutive crests (an up and a down crest make one wave); null with fewer than 2 crests.
+//!   This is the 0.2.0 rule, kept for those two columns: ripples on a crest pass its height
+//!   test. Issue 9's columns use `prominent_crests` (a prominence rule), `central_crests`
+//!   (the central half of the line), `dominant_wavelength` (the spectrum) and `crest_angle`
+//!   (the structure tensor of w).
 
 use crate::model::state::State;
 use crate::model::Model;
@@ -157,6 +161,198 @@ pub fn crests(profile: &[(f64, f64)]) -> Vec<(f64, f64)> {
     out
 }
 
+/// Crests by prominence (issue 9's rule, beside the 0.2.0 rule of `crests`): every interior
+/// local maximum and minimum of w (a flat run counts once) whose topographic prominence is at
+/// least `fraction` of the section's max |w|. A maximum's prominence is its height above the
+/// higher of the two lowest points between it and the nearest higher point on either side (or
+/// the line's end); a minimum's the same on −w. Ripples on a crest are not crests.
+pub fn prominent_crests(profile: &[(f64, f64)], fraction: f64) -> Vec<(f64, f64)> {
+    let max = profile.iter().fold(0.0f64, |m, p| m.max(p.1.abs()));
+    if max == 0.0 || profile.len() < 3 {
+        return Vec::new();
+    }
+    let w: Vec<f64> = profile.iter().map(|p| p.1).collect();
+    let n = w.len();
+    let mut out = Vec::new();
+    let mut k = 1;
+    while k + 1 < n {
+        let mut end = k;
+        while end + 1 < n && w[end + 1] == w[k] {
+            end += 1;
+        }
+        if end + 1 >= n {
+            break;
+        }
+        for sign in [1.0, -1.0] {
+            let h = sign * w[k];
+            if !(sign * w[k - 1] < h && sign * w[end + 1] < h) {
+                continue;
+            }
+            let base = |range: &mut dyn Iterator<Item = usize>| -> f64 {
+                let mut low = h;
+                for i in range {
+                    let v = sign * w[i];
+                    if v > h {
+                        break;
+                    }
+                    low = low.min(v);
+                }
+                low
+            };
+            let left = base(&mut (0..k).rev());
+            let right = base(&mut (end + 1..n));
+            if h - left.max(right) >= fraction * max {
+                out.push((0.5 * (profile[k].0 + profile[end].0), w[k]));
+            }
+        }
+        k = end + 1;
+    }
+    out
+}
+
+/// The crests of the central half of a section line that runs over [s₀, s₁].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CentralCrests {
+    /// Prominent crests with s in [s₀ + ¼(s₁ − s₀), s₀ + ¾(s₁ − s₀)].
+    pub count: usize,
+    /// Distance between crests of one sign, i.e. a wavelength along the line: 2 × the mean
+    /// distance between consecutive central crests, mm (None below 2 crests).
+    pub spacing: Option<f64>,
+    /// Mean |w − w̄| over the central crests, w̄ the mean of w over the central half, mm.
+    pub amplitude: Option<f64>,
+}
+
+/// The central-half crests of a profile (`prominent_crests` with a 5 % prominence).
+pub fn central_crests(profile: &[(f64, f64)]) -> CentralCrests {
+    let (Some(first), Some(last)) = (profile.first(), profile.last()) else { return CentralCrests { count: 0, spacing: None, amplitude: None } };
+    let (lo, hi) = (first.0 + 0.25 * (last.0 - first.0), first.0 + 0.75 * (last.0 - first.0));
+    let inside = |s: f64| s >= lo && s <= hi;
+    let c: Vec<(f64, f64)> = prominent_crests(profile, 0.05).into_iter().filter(|p| inside(p.0)).collect();
+    let central: Vec<f64> = profile.iter().filter(|p| inside(p.0)).map(|p| p.1).collect();
+    let mean = central.iter().sum::<f64>() / central.len().max(1) as f64;
+    CentralCrests {
+        count: c.len(),
+        spacing: (c.len() >= 2).then(|| 2.0 * (c[c.len() - 1].0 - c[0].0) / (c.len() - 1) as f64),
+        amplitude: (!c.is_empty()).then(|| c.iter().map(|p| (p.1 - mean).abs()).sum::<f64>() / c.len() as f64),
+    }
+}
+
+/// The dominant wavelength along a uniformly sampled profile, mm: the peak of the power
+/// spectrum of w − w̄ under a Hann window (a plain DFT, wavenumbers 2 … n/2 cycles per line,
+/// the peak refined by a parabola through the log powers of its neighbours). None for a flat
+/// profile.
+pub fn dominant_wavelength(profile: &[(f64, f64)]) -> Option<f64> {
+    let n = profile.len();
+    if n < 8 {
+        return None;
+    }
+    let h = (profile[n - 1].0 - profile[0].0) / (n - 1) as f64;
+    let mean = profile.iter().map(|p| p.1).sum::<f64>() / n as f64;
+    let x: Vec<f64> = profile.iter().enumerate().map(|(i, p)| (p.1 - mean) * (0.5 - 0.5 * (2.0 * std::f64::consts::PI * i as f64 / (n - 1) as f64).cos())).collect();
+    let power = |k: usize| -> f64 {
+        let (mut re, mut im) = (0.0, 0.0);
+        for (i, v) in x.iter().enumerate() {
+            let a = 2.0 * std::f64::consts::PI * (k * i) as f64 / n as f64;
+            re += v * a.cos();
+            im -= v * a.sin();
+        }
+        re * re + im * im
+    };
+    let spectrum: Vec<f64> = (0..=n / 2).map(power).collect();
+    let k = (2..spectrum.len()).max_by(|&a, &b| spectrum[a].total_cmp(&spectrum[b]))?;
+    if !(spectrum[k] > 0.0) {
+        return None;
+    }
+    let mut shift = 0.0;
+    if k + 1 < spectrum.len() {
+        let (a, b, c) = (spectrum[k - 1].max(f64::MIN_POSITIVE).ln(), spectrum[k].ln(), spectrum[k + 1].max(f64::MIN_POSITIVE).ln());
+        let d = a - 2.0 * b + c;
+        if d < 0.0 {
+            shift = (0.5 * (a - c) / d).clamp(-0.5, 0.5);
+        }
+    }
+    Some(n as f64 * h / (k as f64 + shift))
+}
+
+/// Direction of the crests, degrees from x in (−90, 90]: perpendicular to the dominant
+/// gradient of w, the principal axis of the structure tensor Σ A ∇w ∇wᵀ over the elements
+/// whose reference centroid passes `inside` (∇w at the element centre of the current z over
+/// the reference x, y). None where w is flat there.
+pub fn crest_angle(model: &Model, state: &State, inside: impl Fn([f64; 2]) -> bool) -> Option<f64> {
+    let (mut jxx, mut jyy, mut jxy) = (0.0, 0.0, 0.0);
+    for e in &model.elements {
+        let x0 = e.nodes.map(|n| model.mesh.nodes[n]);
+        let c = [0.25 * (x0[0][0] + x0[1][0] + x0[2][0] + x0[3][0]), 0.25 * (x0[0][1] + x0[1][1] + x0[2][1] + x0[3][1])];
+        if !inside(c) {
+            continue;
+        }
+        let z = e.nodes.map(|n| state.position(model, n)[2]);
+        // Bilinear map at the centre: ∂(x, y, z)/∂(r, s) with Nₖ,r = ±¼·2, Nₖ,s likewise.
+        let (rs, ss) = ([-1.0, 1.0, 1.0, -1.0], [-1.0, -1.0, 1.0, 1.0]);
+        let d = |v: &dyn Fn(usize) -> f64, t: &[f64; 4]| 0.25 * (0..4).map(|k| t[k] * v(k)).sum::<f64>();
+        let (xr, xs) = (d(&|k| x0[k][0], &rs), d(&|k| x0[k][0], &ss));
+        let (yr, ys) = (d(&|k| x0[k][1], &rs), d(&|k| x0[k][1], &ss));
+        let (zr, zs) = (d(&|k| z[k], &rs), d(&|k| z[k], &ss));
+        let det = xr * ys - xs * yr;
+        if det.abs() < f64::MIN_POSITIVE {
+            continue;
+        }
+        let gx = (zr * ys - zs * yr) / det;
+        let gy = (zs * xr - zr * xs) / det;
+        let area = 4.0 * det.abs();
+        jxx += area * gx * gx;
+        jyy += area * gy * gy;
+        jxy += area * gx * gy;
+    }
+    if !(jxx + jyy > 0.0) {
+        return None;
+    }
+    let gradient = 0.5 * (2.0 * jxy).atan2(jxx - jyy).to_degrees();
+    let mut crest = gradient + 90.0;
+    if crest > 90.0 {
+        crest -= 180.0;
+    }
+    Some(crest)
+}
+
+/// The strain energy split into its membrane, bending and transverse-shear parts, mJ
+/// (`Mitc4::energy_parts`; their sum is the strain energy).
+pub fn energy_parts(model: &Model, state: &State) -> [f64; 3] {
+    let mut parts = [0.0; 3];
+    for e in &model.elements {
+        let x = e.nodes.map(|n| state.position(model, n));
+        let d = e.nodes.map(|n| state.triads[n].v3);
+        let p = e.energy_parts(&x, &d);
+        for i in 0..3 {
+            parts[i] += p[i];
+        }
+    }
+    parts
+}
+
+/// The reaction along `local` (a translation) of the nodes where that DOF is prescribed
+/// (the moved edge of the membranes), N: the sum of their internal forces, which the
+/// prescribed displacement holds in equilibrium.
+pub fn prescribed_reaction(model: &Model, state: &State, local: usize) -> f64 {
+    use crate::model::dofs::{Dof, DOFS_PER_NODE};
+    let moved = |n: usize| matches!(model.dofs.dof(n, local), Dof::Prescribed(_));
+    let mut q = [0.0; crate::element::mitc4::ELEMENT_DOFS];
+    let mut reaction = 0.0;
+    for e in &model.elements {
+        if !e.nodes.iter().any(|&n| moved(n)) {
+            continue;
+        }
+        let kin = crate::element::ElementKinematics::gather(model, state, &e.nodes);
+        e.internal_force(&kin, &mut q);
+        for (c, &n) in e.nodes.iter().enumerate() {
+            if moved(n) {
+                reaction += q[c * DOFS_PER_NODE + local];
+            }
+        }
+    }
+    reaction
+}
+
 /// Wrinkle count and wavelength (mm) of a profile.
 pub fn count_and_wavelength(profile: &[(f64, f64)]) -> (usize, Option<f64>) {
     let c = crests(profile);
@@ -181,19 +377,39 @@ mod tests {
         assert!((wl.unwrap() - lambda).abs() < 0.5, "{wl:?}");
     }
 
-    // Fails against the 0.2.0 crest rule, which counts 14 crests here: every ripple maximum
-    // on the big crest stands above 5 % of max |w|. The old test asserted only what the
-    // rule's filter guarantees. A prominence rule is issue 9's; un-ignore it then.
-    #[test]
-    #[ignore = "known defect of the 0.2.0 crest rule (14 crests for one): issue 9 adds a prominence rule"]
-    fn small_ripples_below_five_percent_are_not_crests() {
-        let p: Vec<(f64, f64)> = (0..=100).map(|i| {
+    // The 0.2.0 crest rule (`crests`, kept for `wrinkle_count`) counts 14 crests here: every
+    // ripple maximum on the big crest stands above 5 % of max |w|. The prominence rule
+    // (`prominent_crests`, `crest_count`) counts one.
+    fn rippled_half_wave() -> Vec<(f64, f64)> {
+        (0..=100).map(|i| {
             let s = i as f64;
             (s, (s / 100.0 * std::f64::consts::PI).sin() + 0.01 * (s * 3.0).sin())
-        }).collect();
+        }).collect()
+    }
+
+    #[test]
+    fn small_ripples_below_five_percent_are_not_crests() {
         // One half-wave of amplitude 1 carrying 1 % ripples of 3 rad/mm: one crest only.
-        let c = crests(&p);
+        let c = prominent_crests(&rippled_half_wave(), 0.05);
         assert_eq!(c.len(), 1, "{c:?}");
         assert!((c[0].0 - 50.0).abs() < 2.0, "the crest of the half-wave: {c:?}");
+        assert_eq!(crests(&rippled_half_wave()).len(), 14, "the old rule's known miscount");
+    }
+
+    #[test]
+    fn central_crests_spectrum_and_prominence_of_a_sine() {
+        // w = 0.5 + 2 sin(2π s/30) on [0, 380]: in the central half [95, 285] the crests sit at
+        // 7.5 + 15 k; spacing (one sign) 30, amplitude 2 about the mean; spectrum peak at 30.
+        let p: Vec<(f64, f64)> = (0..=760).map(|i| {
+            let s = i as f64 * 0.5;
+            (s, 0.5 + 2.0 * (2.0 * std::f64::consts::PI * s / 30.0).sin())
+        }).collect();
+        let c = central_crests(&p);
+        assert_eq!(c.count, 13, "{c:?}"); // 97.5, 112.5, ..., 277.5
+        assert!((c.spacing.unwrap() - 30.0).abs() < 0.01, "{c:?}");
+        assert!((c.amplitude.unwrap() - 2.0).abs() < 0.02, "{c:?}");
+        let l = dominant_wavelength(&p).unwrap();
+        assert!((l - 30.0).abs() < 0.3, "{l}");
+        assert_eq!(prominent_crests(&p, 0.05).len(), 25);
     }
 }

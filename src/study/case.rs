@@ -6,7 +6,7 @@ use crate::model::{Model, ModelError};
 use crate::output::parquet::{Cell, HistoryRecord, Record, SCHEMA_VERSION};
 use crate::param::{Kind, Value};
 use crate::post::tension_lines;
-use crate::post::wrinkles::{count_and_wavelength, element_stresses, section_profile, wrinkled_fraction, ElementStress, SectionLine};
+use crate::post::wrinkles::{central_crests, count_and_wavelength, crest_angle, dominant_wavelength, energy_parts, prescribed_reaction, prominent_crests, element_stresses, section_profile, wrinkled_fraction, ElementStress, SectionLine};
 use crate::scene::membrane::{Loading, Membrane};
 use crate::scene::toggle::Toggle;
 use crate::scene::SceneKind;
@@ -76,6 +76,24 @@ pub struct CaseMetrics {
     pub wavelength_estimate_mm: Option<f64>,
     /// Tension-field estimate of the wrinkle amplitude, mm (`membrane_tf`).
     pub amplitude_estimate_mm: Option<f64>,
+    /// Crests along the section line by the prominence rule (`post::wrinkles`; shells).
+    pub crest_count: Option<u64>,
+    /// Of those, the crests in the central half of the line.
+    pub crest_count_central: Option<u64>,
+    /// Distance between central crests of one sign (a wavelength), mm.
+    pub crest_spacing_central_mm: Option<f64>,
+    /// Mean crest height about the mean w over the central half, mm.
+    pub central_amplitude_mm: Option<f64>,
+    /// Dominant wavelength along the section line from its spectrum, mm.
+    pub dominant_wavelength_mm: Option<f64>,
+    /// Direction of the crests in the central region (structure tensor), degrees from x.
+    pub crest_angle_deg: Option<f64>,
+    /// Reaction along x of the moved edge, N (membranes).
+    pub edge_reaction_N: Option<f64>,
+    /// Membrane part of the strain energy, mJ (membranes).
+    pub membrane_energy_mJ: Option<f64>,
+    /// Bending part of the strain energy, mJ (membranes).
+    pub bending_energy_mJ: Option<f64>,
 }
 
 impl CaseMetrics {
@@ -110,6 +128,15 @@ impl CaseMetrics {
             tension_line_mm: None,
             wavelength_estimate_mm: None,
             amplitude_estimate_mm: None,
+            crest_count: None,
+            crest_count_central: None,
+            crest_spacing_central_mm: None,
+            central_amplitude_mm: None,
+            dominant_wavelength_mm: None,
+            crest_angle_deg: None,
+            edge_reaction_N: None,
+            membrane_energy_mJ: None,
+            bending_energy_mJ: None,
         }
     }
 
@@ -145,6 +172,15 @@ impl CaseMetrics {
             ("tension_line_mm", Cell::F64(self.tension_line_mm)),
             ("wavelength_estimate_mm", Cell::F64(self.wavelength_estimate_mm)),
             ("amplitude_estimate_mm", Cell::F64(self.amplitude_estimate_mm)),
+            ("crest_count", Cell::U64(self.crest_count)),
+            ("crest_count_central", Cell::U64(self.crest_count_central)),
+            ("crest_spacing_central_mm", Cell::F64(self.crest_spacing_central_mm)),
+            ("central_amplitude_mm", Cell::F64(self.central_amplitude_mm)),
+            ("dominant_wavelength_mm", Cell::F64(self.dominant_wavelength_mm)),
+            ("crest_angle_deg", Cell::F64(self.crest_angle_deg)),
+            ("edge_reaction_N", Cell::F64(self.edge_reaction_N)),
+            ("membrane_energy_mJ", Cell::F64(self.membrane_energy_mJ)),
+            ("bending_energy_mJ", Cell::F64(self.bending_energy_mJ)),
         ]
     }
 }
@@ -338,7 +374,20 @@ pub fn run_case(case: &Case, section_at: Option<f64>) -> (CaseResult, Option<Cas
                 let (count, wavelength) = count_and_wavelength(&profile);
                 row.wrinkle_count = Some(count as u64);
                 row.wavelength_mm = wavelength;
+                row.crest_count = Some(prominent_crests(&profile, 0.05).len() as u64);
+                let central = central_crests(&profile);
+                row.crest_count_central = Some(central.count as u64);
+                row.crest_spacing_central_mm = central.spacing;
+                row.central_amplitude_mm = central.amplitude;
+                row.dominant_wavelength_mm = dominant_wavelength(&profile);
+                // The central region: the middle half of the sheet in x and in y.
+                let (qx, qy) = (0.25 * lx, 0.25 * ly);
+                row.crest_angle_deg = crest_angle(&model, &state, |c| (c[0] - 2.0 * qx).abs() <= qx && (c[1] - 2.0 * qy).abs() <= qy);
             }
+            let parts = energy_parts(&model, &state);
+            row.membrane_energy_mJ = Some(parts[0]);
+            row.bending_energy_mJ = Some(parts[1]);
+            row.edge_reaction_N = Some(prescribed_reaction(&model, &state, crate::model::dofs::UX));
             row.wrinkled_fraction = Some(wrinkled_fraction(&stresses));
             in_plane_metrics(&model, &stresses, (*nx, *ny, *lx, *ly), *line, &mut row);
         }
