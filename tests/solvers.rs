@@ -33,7 +33,7 @@ fn dr_and_the_hybrid_reach_the_stable_far_branch_of_the_hinged_roof() {
     let (model, centre) = hinged_roof::model(8).unwrap();
     // PTC descends the potential through positive definite shifted steps, so from the
     // reference it too must end on the stable far branch.
-    for m in [Method::Hybrid, Method::Kinetic, Method::Adaptive, Method::Ptc] {
+    for m in [Method::Hybrid, Method::Kinetic, Method::Adaptive, Method::Ptc, Method::Fire] {
         let st = SolverSettings { method: m, hybrid: HybridSettings { r_tol_initial: 1e-5, u_tol_initial: 1e-5, ..HybridSettings::default() }, ..Default::default() };
         let mut s = State::reference(&model);
         let r = solve(&model, &st, &mut s, lf).unwrap();
@@ -97,17 +97,19 @@ fn a_wall_clock_limit_ends_every_method_with_its_own_outcome() {
 
 /// DR against LDLᵀ on a linear problem: the flat cantilever strip of Sze §3.1 under 1e-3 of its
 /// end load deflects by 1.3e-3 of its length, where the response is linear to ~2e-6, so
-/// kinetic DR to tight tolerances must reach the solution of the one linear solve K₀ u = F (an
-/// independent path: no relaxation, one factorization), and that solve must be beam theory's.
+/// kinetic DR and FIRE to tight tolerances must reach the solution of the one linear solve
+/// K₀ u = F (an independent path: no relaxation, one factorization), and that solve must be
+/// beam theory's.
 #[test]
-fn kinetic_dr_reaches_the_ldlt_solution_of_a_linear_problem() {
+fn kinetic_dr_and_fire_reach_the_ldlt_solution_of_a_linear_problem() {
     let (model, tip) = wrinkle::verify::cantilever::strip(10.0, 16, [0.0, 0.0, 4e-3], [0.0; 3], wrinkle::element::Formulation::Mitc4).unwrap();
     let mut linear = State::reference(&model);
     wrinkle::solver::Newton::new(&model, wrinkle::solver::NewtonSettings::default()).unwrap().linear_step(&mut linear, 1.0).unwrap();
-    let st = SolverSettings { method: Method::Kinetic, r_tol: 1e-13, u_tol: 1e-13, budget: Budget { max_steps: 200_000, ..Budget::default() }, ..Default::default() };
+    for method in [Method::Kinetic, Method::Fire] {
+    let st = SolverSettings { method, r_tol: 1e-13, u_tol: 1e-13, budget: Budget { max_steps: 200_000, ..Budget::default() }, ..Default::default() };
     let mut relaxed = State::reference(&model);
     let r = solve(&model, &st, &mut relaxed, 1.0).unwrap();
-    assert!(r.converged(), "{}: R {:e}, U {:e}", r.outcome, r.residual, r.displacement);
+    assert!(r.converged(), "{method}: {}: R {:e}, U {:e}", r.outcome, r.residual, r.displacement);
     let (mut num, mut den) = (0.0, 0.0);
     for (a, b) in relaxed.displacement.iter().zip(&linear.displacement) {
         for k in 0..3 {
@@ -117,11 +119,12 @@ fn kinetic_dr_reaches_the_ldlt_solution_of_a_linear_problem() {
     }
     let rel = (num / den).sqrt();
     let w_tip = linear.displacement[tip[0]][2];
-    eprintln!("tip w {w_tip:.6e}; |u_DR - u_LDLT| / |u_LDLT| = {rel:.2e} after {} DR steps", r.dr_steps);
+    eprintln!("{method}: tip w {w_tip:.6e}; |u_DR - u_LDLT| / |u_LDLT| = {rel:.2e} after {} steps", r.dr_steps);
     // The linear solve itself: Euler–Bernoulli w = PL³/3EI = 4e-3 · 1000 / 300 (EI = 100).
     assert!((w_tip / (4e-3 * 1000.0 / 300.0) - 1.0).abs() < 0.01, "tip w {w_tip}");
     // DR stops at R = 1e-13 (its round-off floor here is ~1e-14, issue 14): measured 7.3e-4.
-    assert!(rel < 2e-3, "{rel}");
+    assert!(rel < 2e-3, "{method}: {rel}");
+    }
 }
 
 /// The hybrid's policies at the level of one case: a coarse stretched sheet, where Newton from

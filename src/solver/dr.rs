@@ -24,6 +24,42 @@ pub enum Damping {
     /// Viscous damping c = 2√(uᵀKˡu / uᵀMu) re-estimated every step (Zhang & Yu 1989, paper
     /// eqs 8–9), with the diagonal local stiffness Kˡᵢᵢ = (Qᵢⁿ − Qᵢⁿ⁻¹)/vᵢ^{n−½}.
     Adaptive,
+    /// FIRE 2.0 (Guénolé et al. 2020, Algorithm 2; method `fire`): semi-implicit Euler with an
+    /// adaptive step Δt ≤ 1 on the same fictitious mass, the velocity mixed towards the force
+    /// direction, v ← (1 − α) v + α ‖v‖ â/‖â‖ (â = M⁻¹r, norms in the M metric), and a restart
+    /// from rest, half a step back, whenever the power P = r·v is not positive.
+    Fire,
+}
+
+/// FIRE 2.0 parameters (Guénolé et al. 2020, Table 1): Δt grows by `INC` after `DELAY`
+/// steps of positive power and halves on a restart, α starts at `ALPHA0` and shrinks by
+/// `F_ALPHA`. Δt_max = 1 is the stability limit of the Gerschgorin mass (module note), so
+/// Δt₀ = Δt_max / 10 and Δt_min = Δt₀ / 50, the paper's ratios.
+mod fire {
+    pub const DELAY: usize = 20;
+    pub const INC: f64 = 1.1;
+    pub const DEC: f64 = 0.5;
+    pub const ALPHA0: f64 = 0.25;
+    pub const F_ALPHA: f64 = 0.99;
+    pub const DT_MAX: f64 = 1.0;
+    pub const DT0: f64 = 0.1;
+    pub const DT_MIN: f64 = 0.002;
+}
+
+/// FIRE's running state: step, mixing and the count of steps with positive power.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct FireState {
+    dt: f64,
+    alpha: f64,
+    positive: usize,
+    /// Steps since the start (no Δt decrease during the first `DELAY`).
+    steps: usize,
+}
+
+impl Default for FireState {
+    fn default() -> Self {
+        FireState { dt: fire::DT0, alpha: fire::ALPHA0, positive: 0, steps: 0 }
+    }
 }
 
 /// Settings of the fictitious mass.
@@ -94,6 +130,9 @@ pub struct DynamicRelaxation {
     steps_since_mass: usize,
     have_mass: bool,
     have_q_prev: bool,
+    fire: FireState,
+    /// The increment of the last step, Δt v (FIRE; the velocity itself for Δt = 1).
+    du: Vec<f64>,
 }
 
 impl Relaxation for DynamicRelaxation {
@@ -127,6 +166,8 @@ impl DynamicRelaxation {
             steps_since_mass: 0,
             have_mass: false,
             have_q_prev: false,
+            fire: FireState::default(),
+            du: if damping == Damping::Fire { vec![0.0; n] } else { Vec::new() },
         }
     }
 
@@ -195,16 +236,57 @@ impl DynamicRelaxation {
                 self.rebuild_mass(ev, state);
                 residual = Self::residual(ev, state, exec);
             }
+            if self.damping == Damping::Fire {
+                // FIRE 2.0: the power of the current force on the current velocity.
+                let power: f64 = ev.r().iter().zip(&self.v).map(|(r, v)| r * v).sum();
+                let f = &mut self.fire;
+                f.steps += 1;
+                if power > 0.0 {
+                    f.positive += 1;
+                    if f.positive > fire::DELAY {
+                        f.dt = (f.dt * fire::INC).min(fire::DT_MAX);
+                        f.alpha *= fire::F_ALPHA;
+                    }
+                } else {
+                    f.positive = 0;
+                    let dt = f.dt;
+                    if f.steps > fire::DELAY {
+                        f.dt = (f.dt * fire::DEC).max(fire::DT_MIN);
+                        f.alpha = fire::ALPHA0;
+                    }
+                    // Half a step back, then from rest.
+                    state.apply_increment(ev.model(), &self.v, -0.5 * dt);
+                    self.v.fill(0.0);
+                    residual = Self::residual(ev, state, exec);
+                }
+            }
             let c = match self.damping {
-                Damping::Kinetic => 0.0,
+                Damping::Kinetic | Damping::Fire => 0.0,
                 Damping::Adaptive => self.adaptive_damping(ev.model(), ev.q_nodal()),
             };
             // Central-difference velocity update (Δt = 1).
             self.v_prev.copy_from_slice(&self.v);
             let (a, b) = ((2.0 - c) / (2.0 + c), 2.0 / (2.0 + c));
             let r = ev.r();
-            for i in 0..self.v.len() {
-                self.v[i] = a * self.v[i] + b * r[i] / self.mass[i];
+            if self.damping == Damping::Fire {
+                // Semi-implicit Euler, then the mixing (norms in the M metric).
+                let dt = self.fire.dt;
+                let (mut vv, mut aa) = (0.0, 0.0);
+                for i in 0..self.v.len() {
+                    self.v[i] += dt * r[i] / self.mass[i];
+                    vv += self.mass[i] * self.v[i] * self.v[i];
+                    aa += r[i] * r[i] / self.mass[i];
+                }
+                if aa > 0.0 {
+                    let (keep, mix) = (1.0 - self.fire.alpha, self.fire.alpha * (vv / aa).sqrt());
+                    for i in 0..self.v.len() {
+                        self.v[i] = keep * self.v[i] + mix * r[i] / self.mass[i];
+                    }
+                }
+            } else {
+                for i in 0..self.v.len() {
+                    self.v[i] = a * self.v[i] + b * r[i] / self.mass[i];
+                }
             }
             let ke = self.kinetic_energy();
             taken += 1;
@@ -228,10 +310,19 @@ impl DynamicRelaxation {
                 }
             }
             let model = ev.model();
-            state.apply_increment(model, &self.v, 1.0);
-            displacement = ev.displacement_measure(&self.v, state);
-            for (u, v) in self.u_acc.iter_mut().zip(&self.v) {
-                *u += v;
+            if self.damping == Damping::Fire {
+                let dt = self.fire.dt;
+                for (d, v) in self.du.iter_mut().zip(&self.v) {
+                    *d = dt * v;
+                }
+                state.apply_increment(model, &self.du, 1.0);
+                displacement = ev.displacement_measure(&self.du, state);
+            } else {
+                state.apply_increment(model, &self.v, 1.0);
+                displacement = ev.displacement_measure(&self.v, state);
+                for (u, v) in self.u_acc.iter_mut().zip(&self.v) {
+                    *u += v;
+                }
             }
             if !state.is_finite() {
                 exec.dr_step(f64::NAN, displacement, self.kinetic_energy());

@@ -62,6 +62,7 @@ pub fn solve(model: &Model, settings: &SolverSettings, state: &mut State, load_f
         Method::Kinetic => relax(&mut ev, &mut DynamicRelaxation::new(model, Damping::Kinetic, settings.mass), final_tol, state, &mut exec),
         Method::Adaptive => relax(&mut ev, &mut DynamicRelaxation::new(model, Damping::Adaptive, settings.mass), final_tol, state, &mut exec),
         Method::Newton => load_control(settings, &mut ev, state, &mut exec),
+        Method::Fire => relax(&mut ev, &mut DynamicRelaxation::new(model, Damping::Fire, settings.mass), final_tol, state, &mut exec),
         Method::Ptc => ptc::solve(&mut ev, settings.r_tol, settings.mass.safety, settings.budget.max_steps, state, &mut exec),
     }
     if exec.report.converged() && exec.report.final_inertia.is_none() {

@@ -20,12 +20,14 @@ pub enum Method {
     /// Pseudo-transient continuation: shifted Newton steps (K + M/Δτ)Δu = r that must keep
     /// the shifted matrix positive definite and lower the potential (`ptc` module).
     Ptc,
+    /// FIRE 2.0 on DR's fictitious mass (`dr::Damping::Fire`): no factorization.
+    Fire,
 }
 
 impl Method {
     /// All methods, in a stable order.
-    pub const ALL: [Method; 5] = [Method::Hybrid, Method::Kinetic, Method::Adaptive, Method::Newton, Method::Ptc];
-    const NAMES: &'static [&'static str] = &["hybrid", "kinetic", "adaptive", "newton", "ptc"];
+    pub const ALL: [Method; 6] = [Method::Hybrid, Method::Kinetic, Method::Adaptive, Method::Newton, Method::Ptc, Method::Fire];
+    const NAMES: &'static [&'static str] = &["hybrid", "kinetic", "adaptive", "newton", "ptc", "fire"];
 
     /// The method's name in study files and outputs.
     pub fn name(self) -> &'static str {
@@ -46,7 +48,7 @@ impl std::fmt::Display for Method {
 
 /// An unknown method name.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("unknown method '{0}' (expected one of: hybrid, kinetic, adaptive, newton, ptc)")]
+#[error("unknown method '{0}' (expected one of: hybrid, kinetic, adaptive, newton, ptc, fire)")]
 pub struct UnknownMethod(pub String);
 
 impl std::str::FromStr for Method {
@@ -215,7 +217,7 @@ pub static METHOD: ParamDef = ParamDef {
     column: Some("method"),
     kind: Kind::Choice(Method::NAMES),
     unit: "",
-    doc: "hybrid (the paper's improved DR), kinetic or adaptive DR, plain Newton, or ptc (pseudo-transient continuation)",
+    doc: "hybrid (the paper's improved DR), kinetic or adaptive DR, plain Newton, ptc (pseudo-transient continuation) or fire (FIRE 2.0)",
     in_id: InId::Always,
     scope: Scope::Case,
     axis: None,

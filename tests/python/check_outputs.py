@@ -18,7 +18,9 @@ def main(out: str, expected_cases: int) -> None:
                 "alpha", "beta", "nx", "ny", "n_elements", "n_dofs", "converged", "outcome", "dr_steps",
                 "nr_iterations", "residual_evals", "factorizations", "switches", "negative_pivots",
                 "residual", "wall_s", "max_abs_w_mm", "wrinkle_count", "wavelength_mm",
-                "strain_energy_mJ", "apex_deflection_mm"]
+                "strain_energy_mJ", "apex_deflection_mm", "crest_count", "crest_spacing_central_mm",
+                "dominant_wavelength_mm", "crest_angle_deg", "edge_reaction_N", "membrane_energy_mJ",
+                "bending_energy_mJ", "group", "state"]
     missing = [c for c in required if c not in summary.columns]
     assert not missing, f"summary lacks {missing}"
     assert summary["case_id"].n_unique() == expected_cases
