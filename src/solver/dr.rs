@@ -34,12 +34,16 @@ pub enum Damping {
 /// FIRE 2.0 parameters (Guénolé et al. 2020, Table 1): Δt grows by `INC` after `DELAY`
 /// steps of positive power and halves on a restart, α starts at `ALPHA0` and shrinks by
 /// `F_ALPHA`. Δt_max = 1 is the stability limit of the Gerschgorin mass (module note), so
-/// Δt₀ = Δt_max / 10 and Δt_min = Δt₀ / 50, the paper's ratios.
+/// Δt₀ = Δt_max / 10 and Δt_min = Δt₀ / 50, the paper's ratios. α₀ is not the paper's 0.25:
+/// here the power turns negative every ~30 steps (the stiff modes sit at the stability limit),
+/// each restart resets α, and α = 0.25 of steepest descent per step damps the motion like
+/// gradient flow: the toggle at 300 N took 977 617 steps (kinetic DR: 6 777); 0.1: 1 045 743;
+/// 0.05: 509 113; 0.02: 5 314; 0.01: 6 780; 0: 6 331 (README, FIRE).
 mod fire {
     pub const DELAY: usize = 20;
     pub const INC: f64 = 1.1;
     pub const DEC: f64 = 0.5;
-    pub const ALPHA0: f64 = 0.25;
+    pub const ALPHA0: f64 = 0.02;
     pub const F_ALPHA: f64 = 0.99;
     pub const DT_MAX: f64 = 1.0;
     pub const DT0: f64 = 0.1;
