@@ -6,7 +6,8 @@ use polars::prelude::*;
 use std::path::Path;
 
 /// Version of the per-case and combined summary schema, in the column `schema_version`.
-/// 1: wrinkle 0.2.0 and before (no such column); 2: the parameter registry (0.3.0).
+/// 1: wrinkle 0.2.0 and before (no such column); 2: the parameter registry (0.3.0); 3: the
+/// tension field's in-plane columns and issue 9's wrinkle metrics (0.4.0).
 pub const SCHEMA_VERSION: u64 = 3;
 
 fn encode_err(path: &Path, e: impl std::fmt::Display) -> OutputError {
