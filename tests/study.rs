@@ -263,3 +263,30 @@ fn a_study_named_with_quotes_runs_and_its_study_toml_runs_again_to_the_same_case
     assert_eq!((st.skipped, st.ran), (4, 0), "the resolved file names the same, finished cases");
     let _ = std::fs::remove_dir_all(out);
 }
+
+/// `[output] vtu = true`: one VTK XML file per case with the mesh's points and cells, the
+/// displacements of the NetCDF fields, and a `cases.pvd` listing every case.
+#[test]
+fn vtu_files_hold_the_fields_of_every_case_and_the_collection_lists_them() {
+    let out = tmp("vtu");
+    let study = parse(&format!("{SMALL}\n[output]\nvtu = true\n")).unwrap();
+    study::run(&study, &opts(&out, 2)).unwrap();
+    let pvd = std::fs::read_to_string(out.join("cases.pvd")).unwrap();
+    for (k, case) in study.cases().iter().enumerate() {
+        assert!(pvd.contains(&format!("timestep=\"{k}\" group=\"\" part=\"0\" file=\"vtu/{}.vtu\"", case.id)), "{pvd}");
+        let vtu = std::fs::read_to_string(out.join("vtu").join(format!("{}.vtu", case.id))).unwrap();
+        let f = wrinkle::output::netcdf::read_fields(&out.join("fields").join(format!("{}.nc", case.id))).unwrap();
+        assert!(vtu.contains(&format!("NumberOfPoints=\"{}\" NumberOfCells=\"{}\"", f.x.len(), f.connectivity.len())));
+        // Every displacement component, as the NetCDF file holds them, node by node.
+        let values = |name: &str| -> Vec<f64> {
+            let body = vtu.split(&format!("Name=\"{name}\"")).nth(1).unwrap().split('>').nth(1).unwrap();
+            body.split('<').next().unwrap().split_whitespace().map(|v| v.parse().unwrap()).collect()
+        };
+        assert_eq!(values("u"), f.u.iter().flatten().copied().collect::<Vec<f64>>());
+        assert!(values("u").iter().any(|u| u.abs() > 0.1), "the apex moves");
+        // Offsets close each quad after its four nodes; the connectivity is the NetCDF one.
+        let conn: Vec<f64> = f.connectivity.iter().flatten().map(|&n| n as f64).collect();
+        assert_eq!(values("connectivity"), conn);
+        assert_eq!(values("offsets"), (1..=f.connectivity.len()).map(|i| (4 * i) as f64).collect::<Vec<_>>());
+    }
+}

@@ -5,6 +5,7 @@
 pub mod charts;
 pub mod netcdf;
 pub mod parquet;
+pub mod vtu;
 
 use std::path::{Path, PathBuf};
 

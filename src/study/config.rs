@@ -61,8 +61,11 @@ pub static SECTION_AT: ParamDef = ParamDef {
     ..FIELDS
 };
 
+/// Write `vtu/<case_id>.vtu` and `cases.pvd` (ParaView).
+pub static VTU: ParamDef = ParamDef { key: "vtu", doc: "write vtu/<case_id>.vtu and cases.pvd for ParaView", default: |_| Value::Bool(false), ..FIELDS };
+
 /// The `[output]` parameters, in registry order.
-pub static OUTPUT_PARAMS: &[&ParamDef] = &[&FIELDS, &HISTORY, &SECTION_AT];
+pub static OUTPUT_PARAMS: &[&ParamDef] = &[&FIELDS, &HISTORY, &SECTION_AT, &VTU];
 
 /// What a study writes besides the summary.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -73,6 +76,8 @@ pub struct OutputSettings {
     pub history: bool,
     /// Section line for the wrinkle metrics, mm: y for shear, x for tension (None: toggle).
     pub section_at: Option<f64>,
+    /// Write `vtu/<case_id>.vtu` and `cases.pvd`.
+    pub vtu: bool,
 }
 
 /// A validated study.
@@ -321,7 +326,7 @@ impl Study {
                 return Err(c.err(&def.dotted(), span.clone(), format!("no case of this study can use it, so no case is left ({})", def.doc)));
             }
         }
-        let output = OutputSettings { fields: base.bool(&FIELDS), history: base.bool(&HISTORY), section_at: scene.is_membrane().then(|| base.f64(&SECTION_AT)) };
+        let output = OutputSettings { fields: base.bool(&FIELDS), history: base.bool(&HISTORY), section_at: scene.is_membrane().then(|| base.f64(&SECTION_AT)), vtu: base.bool(&VTU) };
         Ok(Study { name, scene, grid, base, output, element_size: sizes_given, path: path.to_path_buf() })
     }
 

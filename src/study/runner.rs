@@ -97,10 +97,14 @@ fn fields_file(out: &Path, id: &str) -> PathBuf {
     out.join("fields").join(format!("{id}.nc"))
 }
 
+fn vtu_file(out: &Path, id: &str) -> PathBuf {
+    out.join("vtu").join(format!("{id}.vtu"))
+}
+
 /// Create the output folders and prove each one writable, before anything is solved; remove
 /// the temporary files a killed run left behind (`output::temporary_path`: `.NAME.tmp-PID`).
 pub fn prepare_output(out: &Path) -> Result<(), StudyError> {
-    for dir in [out.to_path_buf(), out.join("fields"), out.join("cases"), out.join("plots")] {
+    for dir in [out.to_path_buf(), out.join("fields"), out.join("cases"), out.join("plots"), out.join("vtu")] {
         std::fs::create_dir_all(&dir).map_err(|e| StudyError::Unwritable { path: dir.clone(), message: e.to_string() })?;
         let probe = dir.join(format!(".write-probe-{}", std::process::id()));
         std::fs::write(&probe, b"ok").map_err(|e| StudyError::Unwritable { path: dir.clone(), message: e.to_string() })?;
@@ -122,6 +126,7 @@ fn complete(study: &Study, out: &Path, case: &Case) -> bool {
     summary_file(out, &case.id).is_file()
         && (!study.output.history || history_file(out, &case.id).is_file())
         && (!study.output.fields || fields_file(out, &case.id).is_file())
+        && (!study.output.vtu || vtu_file(out, &case.id).is_file())
 }
 
 /// Attribute names of `scipy.io.netcdf_file` objects (scipy stores global attributes as
@@ -148,6 +153,11 @@ fn write_case(study: &Study, out: &Path, case: &Case, result: &mut CaseResult) -
             attrs.insert(0, ("case_id", id.clone()));
             attrs.push(("outcome", result.metrics.outcome.clone()));
             netcdf::write_fields(&fields_file(out, id), model, state, stresses, &attrs)?;
+        }
+    }
+    if study.output.vtu {
+        if let Some((model, state, stresses)) = &result.fields {
+            crate::output::vtu::write_case(&vtu_file(out, id), model, state, stresses)?;
         }
     }
     if study.output.history {
@@ -266,6 +276,9 @@ pub fn run(study: &Study, opts: &RunOptions) -> Result<RunStats, StudyError> {
     stats.setup_failed = setup.load(Ordering::Relaxed);
     combine(&opts.out, &cases.iter().map(|c| c.id.clone()).collect::<Vec<_>>(), study.output.history, template(study).as_ref())?;
     super::ensemble::write(&opts.out, study)?;
+    if study.output.vtu {
+        crate::output::vtu::write_collection(&opts.out, &cases.iter().map(|c| c.id.clone()).collect::<Vec<_>>())?;
+    }
     super::report::write_report(&opts.out)?;
     stats.wall_s = t0.elapsed().as_secs_f64();
     Ok(stats)
@@ -355,6 +368,7 @@ pub fn merge(inputs: &[PathBuf], out: &Path, force: bool) -> Result<usize, Study
                 Ok(())
             };
             copy(fields_file(dir, id), fields_file(out, id))?;
+            copy(vtu_file(dir, id), vtu_file(out, id))?;
             if history_file(dir, id).is_file() {
                 have_history = true;
                 copy(history_file(dir, id), history_file(out, id))?;
@@ -373,5 +387,8 @@ pub fn merge(inputs: &[PathBuf], out: &Path, force: bool) -> Result<usize, Study
     ids.sort();
     combine(out, &ids, have_history || study.output.history, template(&study).as_ref())?;
     super::ensemble::write(out, &study)?;
+    if study.output.vtu {
+        crate::output::vtu::write_collection(out, &ids)?;
+    }
     Ok(ids.len())
 }

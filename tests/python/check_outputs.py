@@ -74,6 +74,22 @@ def main(out: str, expected_cases: int) -> None:
             energy = summary.filter(pl.col("case_id") == ids[0])["strain_energy_mJ"][0]
             assert abs(float(ds["strain_energy_mJ"].values[0]) - energy) <= 1e-12 * abs(energy)
     assert stacked == len(fields), f"{stacked} cases in {datasets}, {len(fields)} field files"
+    # ParaView files, when the study asked for them: well-formed VTK XML whose sizes match the
+    # NetCDF fields, listed in cases.pvd.
+    vtus = sorted(glob.glob(os.path.join(out, "vtu", "*.vtu")))
+    if vtus:
+        import xml.etree.ElementTree as ET
+        listed = [d.get("file") for d in ET.parse(os.path.join(out, "cases.pvd")).getroot().iter("DataSet")]
+        assert sorted(os.path.join(out, f) for f in listed) == vtus, (listed, vtus)
+        for v in vtus:
+            piece = ET.parse(v).getroot().find("UnstructuredGrid/Piece")
+            with xr.open_dataset(os.path.join(out, "fields", os.path.basename(v)[:-4] + ".nc")) as ds:
+                assert int(piece.get("NumberOfPoints")) == ds.sizes["node"]
+                assert int(piece.get("NumberOfCells")) == ds.sizes["element"]
+                u = [float(x) for x in piece.find("PointData/DataArray[@Name='u']").text.split()]
+                assert len(u) == 3 * ds.sizes["node"] and abs(u[2] - float(ds["u_z"][0])) < 1e-12
+            types = piece.find("Cells/DataArray[@Name='types']").text.split()
+            assert set(types) == {"9"} and len(types) == int(piece.get("NumberOfCells"))
     tf = summary.filter(pl.col("element") == "membrane_tf") if "element" in summary.columns else summary.clear()
     if tf.height:
         # The tension field: in-plane columns and estimates present, no measured wrinkles.
