@@ -30,7 +30,7 @@
 //! result is an energy, so the tangent stays its exact Hessian and symmetric; a taut state
 //! is stiffer by the factor 1 + η, and a compressive strain ε carries η E ε. Measured on the
 //! sheared sheet (README, "Tension field"): with η = 1e-3 Newton converges in 15–31
-//! iterations from 10 to 0.5 mm elements; with 1e-4 it needs 28–33 and stops at its 30-iteration
+//! iterations from 10 to 0.5 mm elements; with 1e-4 it needs 25–33 and stops at its 30-iteration
 //! cap from 2 mm on (states switching at the taut–wrinkled border); the central shear lies
 //! 0.15 % above its η → 0 value (1e-5) at η = 1e-3, 0.01 % at 1e-4.
 
