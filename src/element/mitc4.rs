@@ -103,6 +103,24 @@ struct GaussData {
     area: f64,
 }
 
+/// TᵀAT: a Cartesian modulus A in the covariant strain components (ε = T ê).
+#[inline(always)]
+fn congruence(t: &[[f64; 3]; 3], a: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
+    let mut out = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            let mut s = 0.0;
+            for p in 0..3 {
+                for q in 0..3 {
+                    s += t[p][i] * a[p][q] * t[q][j];
+                }
+            }
+            out[i][j] = s;
+        }
+    }
+    out
+}
+
 #[inline(always)]
 fn sym3_mul(d: &[f64; 6], e: [f64; 3]) -> [f64; 3] {
     [
@@ -270,19 +288,7 @@ impl Mitc4 {
                 [cc[1][0] * cc[1][0], cc[1][1] * cc[1][1], cc[1][0] * cc[1][1]],
                 [2.0 * cc[0][0] * cc[1][0], 2.0 * cc[0][1] * cc[1][1], cc[0][0] * cc[1][1] + cc[0][1] * cc[1][0]],
             ];
-            // TᵀCT
-            let mut tct = [[0.0; 3]; 3];
-            for i in 0..3 {
-                for j in 0..3 {
-                    let mut s = 0.0;
-                    for p in 0..3 {
-                        for q in 0..3 {
-                            s += t[p][i] * c[p][q] * t[q][j];
-                        }
-                    }
-                    tct[i][j] = s;
-                }
-            }
+            let tct = congruence(&t, &c);
             let pack = |f: f64| [f * tct[0][0], f * tct[1][1], f * tct[2][2], f * tct[0][1], f * tct[0][2], f * tct[1][2]];
             // CsᵀCs for [γ₁₃, γ₂₃] = Cs [γ̂₁, γ̂₂]
             let cs00 = cc[0][0] * cc[0][0] + cc[1][0] * cc[1][0];
@@ -337,19 +343,8 @@ impl Mitc4 {
         let n = [0, 1, 2].map(|j| hj * (t[0][j] * r.stress[0] + t[1][j] * r.stress[1] + t[2][j] * r.stress[2]));
         let mut dm = [0.0; 6];
         if tangent {
-            let mut full = [[0.0; 3]; 3];
-            for i in 0..3 {
-                for j in 0..3 {
-                    let mut s = 0.0;
-                    for p in 0..3 {
-                        for q in 0..3 {
-                            s += t[p][i] * r.tangent[p][q] * t[q][j];
-                        }
-                    }
-                    full[i][j] = hj * s;
-                }
-            }
-            dm = [full[0][0], full[1][1], full[2][2], full[0][1], full[0][2], full[1][2]];
+            let f = congruence(t, &r.tangent);
+            dm = [f[0][0], f[1][1], f[2][2], f[0][1], f[0][2], f[1][2]].map(|v| hj * v);
         }
         (hj * r.energy, n, dm)
     }

@@ -85,8 +85,7 @@ impl Principal {
 /// The law of one section: material, thickness and η.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TensionField {
-    young: f64,
-    nu: f64,
+    material: Material,
     /// Thickness, mm.
     pub thickness: f64,
     /// η, the slack stiffness ratio.
@@ -109,19 +108,12 @@ pub struct Response {
 impl TensionField {
     /// The law of a material and thickness with slack stiffness ratio η ≥ 0.
     pub fn new(material: &Material, thickness: f64, eta: f64) -> TensionField {
-        TensionField { young: material.youngs_modulus, nu: material.poisson_ratio, thickness, eta }
+        TensionField { material: *material, thickness, eta }
     }
 
-    /// Plane-stress C for [ε₁₁, ε₂₂, γ₁₂].
-    fn elastic(&self) -> [[f64; 3]; 3] {
-        let c = self.young / (1.0 - self.nu * self.nu);
-        [[c, c * self.nu, 0.0], [c * self.nu, c, 0.0], [0.0, 0.0, c * (1.0 - self.nu) / 2.0]]
-    }
-
-    /// The mixed criterion (module table).
-    pub fn state(&self, eps: [f64; 3]) -> MembraneState {
-        let p = Principal::of(eps, true);
-        if p.minor + self.nu * p.major > 0.0 {
+    /// The mixed criterion on principal strains (module table).
+    fn classify(&self, p: &Principal) -> MembraneState {
+        if p.minor + self.material.poisson_ratio * p.major > 0.0 {
             MembraneState::Taut
         } else if p.major <= 0.0 {
             MembraneState::Slack
@@ -130,27 +122,32 @@ impl TensionField {
         }
     }
 
+    /// The state at ε (module table).
+    pub fn state(&self, eps: [f64; 3]) -> MembraneState {
+        self.classify(&Principal::of(eps, true))
+    }
+
     /// The strain taken up by wrinkles, ε_c = −(ε₂ + ν ε₁), in the wrinkled state (0 elsewhere).
     pub fn wrinkling_strain(&self, eps: [f64; 3]) -> f64 {
         let p = Principal::of(eps, true);
-        match self.state(eps) {
-            MembraneState::Wrinkled => -(p.minor + self.nu * p.major),
+        match self.classify(&p) {
+            MembraneState::Wrinkled => -(p.minor + self.material.poisson_ratio * p.major),
             _ => 0.0,
         }
     }
 
     /// Energy, stress and tangent at ε (module equations).
     pub fn response(&self, eps: [f64; 3]) -> Response {
-        let c = self.elastic();
+        let c = self.material.plane_stress_modulus();
         let ce = [0, 1, 2].map(|i| c[i][0] * eps[0] + c[i][1] * eps[1] + c[i][2] * eps[2]);
         let elastic_energy = 0.5 * (eps[0] * ce[0] + eps[1] * ce[1] + eps[2] * ce[2]);
-        let state = self.state(eps);
+        let p = Principal::of(eps, true);
+        let state = self.classify(&p);
         let (energy, stress, tangent) = match state {
             MembraneState::Taut => (elastic_energy, ce, c),
             MembraneState::Slack => (0.0, [0.0; 3], [[0.0; 3]; 3]),
             MembraneState::Wrinkled => {
-                let p = Principal::of(eps, true);
-                let (e1, young) = (p.major, self.young);
+                let (e1, young) = (p.major, self.material.youngs_modulus);
                 let g = [0.5 * (1.0 + p.cos2), 0.5 * (1.0 - p.cos2), 0.5 * p.sin2];
                 let q = [-0.5 * p.sin2, 0.5 * p.sin2, 0.5 * p.cos2];
                 // r > 0 here: r ≥ (1 + ν) ε₁ / 2 and ε₁ > 0.
@@ -264,7 +261,7 @@ mod tests {
         let (a, b) = (law(0.0), law(1e-3));
         for (eps, _) in STRAINS {
             let (ra, rb) = (a.response(eps), b.response(eps));
-            let el = law(0.0).elastic();
+            let el = KAPTON.plane_stress_modulus();
             let ce = [0, 1, 2].map(|i| el[i][0] * eps[0] + el[i][1] * eps[1] + el[i][2] * eps[2]);
             for i in 0..3 {
                 assert!((rb.stress[i] - ra.stress[i] - 1e-3 * ce[i]).abs() < 1e-12 * KAPTON.youngs_modulus);

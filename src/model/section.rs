@@ -13,6 +13,16 @@ pub struct Material {
     pub density: f64,
 }
 
+impl Material {
+    /// Plane-stress modulus matrix C for [ε₁₁, ε₂₂, γ₁₂] in a local Cartesian frame, MPa.
+    pub fn plane_stress_modulus(&self) -> [[f64; 3]; 3] {
+        let e = self.youngs_modulus;
+        let nu = self.poisson_ratio;
+        let c = e / (1.0 - nu * nu);
+        [[c, c * nu, 0.0], [c * nu, c, 0.0], [0.0, 0.0, c * (1.0 - nu) / 2.0]]
+    }
+}
+
 /// Shell section: material, thickness and transverse shear correction.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ShellSection {
@@ -46,12 +56,9 @@ impl ShellSection {
         Ok(ShellSection { material, thickness, shear_factor: 5.0 / 6.0, slack_stiffness: crate::element::DEFAULT_SLACK_STIFFNESS })
     }
 
-    /// Plane-stress modulus matrix C for [ε₁₁, ε₂₂, γ₁₂] in a local Cartesian frame, MPa.
+    /// Plane-stress modulus matrix C of the section's material, MPa.
     pub fn plane_stress_modulus(&self) -> [[f64; 3]; 3] {
-        let e = self.material.youngs_modulus;
-        let nu = self.material.poisson_ratio;
-        let c = e / (1.0 - nu * nu);
-        [[c, c * nu, 0.0], [c * nu, c, 0.0], [0.0, 0.0, c * (1.0 - nu) / 2.0]]
+        self.material.plane_stress_modulus()
     }
 
     /// Transverse shear modulus k·G, MPa.

@@ -235,7 +235,8 @@ pub fn write_ensemble(path: &Path, columns: &[CaseColumn], cases: usize, mut loa
         w.write_var_f64("y", &ys).map_err(|e| enc(tmp, e))?;
         let conn: Vec<i32> = first.connectivity.iter().flat_map(|c| c.map(|n| n as i32)).collect();
         w.write_var_i32("connectivity", &conn).map_err(|e| enc(tmp, e))?;
-        let mut fields = Some(first.clone());
+        // The first case was read for the sizes: write it without reading it again.
+        let mut fields = Some(first);
         for i in 0..cases {
             let f = match fields.take() {
                 Some(f) => f,

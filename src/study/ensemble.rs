@@ -254,8 +254,9 @@ fn write_datasets(out: &Path, df: &DataFrame, by_id: &BTreeMap<String, Case>, st
             Cell::Bool(v) => CaseValue::Number(v.map_or(f64::NAN, |x| if x { 1.0 } else { 0.0 })),
         };
         columns.push(CaseColumn { name: "case_id".into(), units: "1".into(), coordinate: true, values: rows.iter().map(|&r| CaseValue::Text(ids[r].clone().unwrap_or_default())).collect() });
+        let registry = crate::param::registry();
         for (j, (name, _)) in cells[0].iter().enumerate() {
-            let def = crate::param::registry().into_iter().find(|d| d.column == Some(name.as_str()));
+            let def = registry.iter().find(|d| d.column == Some(name.as_str()));
             let units = def.map_or("1", |d| if d.unit.is_empty() { "1" } else { d.unit });
             columns.push(CaseColumn { name: name.clone(), units: units.into(), coordinate: true, values: cells.iter().map(|c| text(&c[j].1)).collect() });
         }

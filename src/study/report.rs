@@ -451,10 +451,12 @@ fn monte_carlo(md: &mut String, out: &Path, plots: &Path, done: &[&Case], figure
     let summary = parquet::read(&out.join("summary.parquet"))?;
     // A group's label: its parameters that vary across the study, the seed excepted.
     let vary: Vec<&str> = varying(done).into_iter().filter(|k| *k != "seed").collect();
-    let mut label: BTreeMap<String, String> = BTreeMap::new();
+    // Each group's first case and label, hashed once per case.
+    let mut first: BTreeMap<String, &Case> = BTreeMap::new();
     for c in done {
-        label.entry(group_of(c).0).or_insert_with(|| label_of(c, &vary));
+        first.entry(group_of(c).0).or_insert(c);
     }
+    let label: BTreeMap<String, String> = first.iter().map(|(g, c)| (g.clone(), label_of(c, &vary))).collect();
     let gid = column_str(&groups, "group");
     let g = |name: &str| column_f64(&groups, name);
     let (n, conv, stable, unstable, nc, nstates) = (g("n_cases"), g("n_converged"), g("share_stable"), g("share_unstable"), g("share_not_converged"), g("n_states"));
@@ -601,8 +603,7 @@ fn monte_carlo(md: &mut String, out: &Path, plots: &Path, done: &[&Case], figure
             let mut by: BTreeMap<String, Vec<(f64, f64, f64)>> = BTreeMap::new();
             for i in 0..groups.height() {
                 let (Some(x), Some(m)) = (xs[i], mu[i]) else { continue };
-                let c = done.iter().find(|c| gid[i].as_deref() == Some(group_of(c).0.as_str()));
-                let other = c.map(|c| label_of(c, &others)).unwrap_or_default();
+                let other = gid[i].as_ref().and_then(|g| first.get(g)).map(|c| label_of(c, &others)).unwrap_or_default();
                 by.entry(other).or_default().push((x, m, ci[i].unwrap_or(0.0)));
             }
             if by.is_empty() {

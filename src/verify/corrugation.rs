@@ -13,7 +13,7 @@
 //! part is what membrane locking adds (none would be stored by an exact interpolation).
 
 use super::{Row, VerifyError};
-use crate::element::{ElementKinematics, Formulation};
+use crate::element::Formulation;
 use crate::model::dofs::{UX, UY, UZ};
 use crate::model::mesh::mapped_grid;
 use crate::model::section::{Material, ShellSection};
@@ -108,14 +108,7 @@ pub fn evaluate(n: usize, angle_deg: f64, formulation: Formulation) -> Result<Co
     newton
         .solve_path(&mut state, &[0.25, 0.5, 0.75, 1.0], 4, |_, _, _| {})
         .map_err(|(load_factor, report)| VerifyError::NotConverged { load_factor, report: Box::new(report) })?;
-    let mut parts = [0.0; 3];
-    for el in &model.elements {
-        let kin = ElementKinematics::gather(&model, &state, &el.nodes);
-        let p = el.energy_parts(&kin.x, &kin.d);
-        for i in 0..3 {
-            parts[i] += p[i];
-        }
-    }
+    let parts = crate::post::wrinkles::energy_parts(&model, &state);
     let wb = exact_bending_energy(angle);
     Ok(Corrugation { per_wavelength: WAVELENGTH * n as f64 / SIDE, angle_deg, formulation, total: parts.iter().sum::<f64>() / wb, parts: parts.map(|p| p / wb) })
 }
