@@ -157,6 +157,10 @@ mod tests {
         let s = vec![wrinkled(45.0); nx * ny];
         let l = tension_line_length(&s, nx, ny, 380.0, 128.0, [190.0, 64.0]);
         assert!((l - 128.0 * 2f64.sqrt()).abs() < 2.0, "{l}");
+        // Off the centre the two halves differ (96 √2 up, 32 √2 down): each is traced once, in
+        // its own sense.
+        let l = tension_line_length(&s, nx, ny, 380.0, 128.0, [190.0, 32.0]);
+        assert!((l - 128.0 * 2f64.sqrt()).abs() < 2.0, "{l}");
         // A taut element at the centre: no line.
         let mut t = s.clone();
         t[16 * nx + 47].state = MembraneState::Taut;
