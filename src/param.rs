@@ -19,6 +19,9 @@ pub enum Kind {
     Bool,
     /// One of a fixed set of names.
     Choice(&'static [&'static str]),
+    /// A sequence of floats taken in order by one case (a load path); a list of such
+    /// sequences is a grid axis.
+    Levels,
 }
 
 impl Kind {
@@ -29,6 +32,7 @@ impl Kind {
             Kind::UInt => "a non-negative integer".into(),
             Kind::Bool => "a boolean".into(),
             Kind::Choice(c) => format!("one of {}", c.iter().map(|s| format!("\"{s}\"")).collect::<Vec<_>>().join(", ")),
+            Kind::Levels => "a list of numbers".into(),
         }
     }
 }
@@ -44,6 +48,10 @@ pub enum Value {
     Bool(bool),
     /// A name from a [`Kind::Choice`] list.
     Text(&'static str),
+    /// A [`Kind::Levels`] sequence. Parsed sequences are leaked once per study file read
+    /// ([`Value::levels`]), so that a value stays `Copy` like every other kind; a study names
+    /// a handful of them.
+    Levels(&'static [f64]),
 }
 
 impl Value {
@@ -55,7 +63,13 @@ impl Value {
             Value::UInt(x) => x.to_string(),
             Value::Bool(x) => x.to_string(),
             Value::Text(x) => x.to_string(),
+            Value::Levels(x) => format!("[{}]", x.iter().map(|v| format!("{v:?}")).collect::<Vec<_>>().join(",")),
         }
+    }
+
+    /// A [`Kind::Levels`] value holding `levels` (leaked: see the variant).
+    pub fn levels(levels: Vec<f64>) -> Value {
+        Value::Levels(if levels.is_empty() { &[] } else { Box::leak(levels.into_boxed_slice()) })
     }
 }
 
@@ -146,7 +160,7 @@ impl ParamDef {
 
     /// Whether the value has this parameter's kind.
     pub fn accepts(&self, v: &Value) -> bool {
-        matches!((self.kind, v), (Kind::Float, Value::Float(_)) | (Kind::UInt, Value::UInt(_)) | (Kind::Bool, Value::Bool(_)) | (Kind::Choice(_), Value::Text(_)))
+        matches!((self.kind, v), (Kind::Float, Value::Float(_)) | (Kind::UInt, Value::UInt(_)) | (Kind::Bool, Value::Bool(_)) | (Kind::Choice(_), Value::Text(_)) | (Kind::Levels, Value::Levels(_)))
     }
 }
 
@@ -289,6 +303,14 @@ impl Params {
     pub fn text(&self, def: &ParamDef) -> &'static str {
         match self.value(def) {
             Value::Text(x) => x,
+            other => panic!("{} is declared {:?}, holds {other:?}", def.dotted(), def.kind),
+        }
+    }
+
+    /// A levels parameter's value (empty: none given).
+    pub fn levels(&self, def: &ParamDef) -> &'static [f64] {
+        match self.value(def) {
+            Value::Levels(x) => x,
             other => panic!("{} is declared {:?}, holds {other:?}", def.dotted(), def.kind),
         }
     }

@@ -150,3 +150,77 @@ fn the_central_metrics_of_the_sheared_sheet_agree_with_each_other_and_with_the_t
     assert!(((parts.iter().sum::<f64>()) / report.strain_energy - 1.0).abs() < 1e-9);
     assert!(parts[1] > 0.0 && parts[1] < 0.01 * parts[0], "a wrinkled membrane stores little bending energy: {parts:?}");
 }
+
+/// A case of a one-case study text.
+fn case_of(text: &str) -> wrinkle::study::Case {
+    let study = wrinkle::study::Study::parse(text, std::path::Path::new("test.toml")).unwrap();
+    let mut cases = study.cases();
+    assert_eq!(cases.len(), 1);
+    cases.remove(0)
+}
+
+#[test]
+fn a_sheet_with_one_equilibrium_reaches_it_by_any_load_path() {
+    // Invariant: a 2 mm sheet sheared by at most 0.15 mm (compression ≈ 2 MPa, a fifth of the
+    // strip's buckling stress) under its weight and a prestrain has one equilibrium per δ, so
+    // every level of a path up and back down must end where a direct solve at that δ ends.
+    // It fails if a level keeps the previous level's edge motion or loses the prestrain.
+    let base = "name = \"p\"\nscene = \"shear\"\n[mesh]\nnx = 24\nny = 8\n[geometry]\nthickness = 2.0\n[solver]\nmethod = \"newton\"\n";
+    let load = "[load]\nprestrain = 0.001\ngravity = 9810.0\n";
+    let path = [0.05, 0.15, 0.1];
+    let (result, err) = wrinkle::study::case::run_case(&case_of(&format!("{base}{load}path = [0.05, 0.15, 0.1]\n")), None);
+    assert!(err.is_none(), "{err:?}");
+    assert_eq!(result.path.len(), 3);
+    for (level, delta) in result.path.iter().zip(path) {
+        assert_eq!(level.load, delta);
+        let (direct, err) = wrinkle::study::case::run_case(&case_of(&format!("{base}{load}delta = {delta}\n")), None);
+        assert!(err.is_none() && direct.metrics.converged && level.metrics.converged);
+        let (a, b) = (level.metrics.strain_energy_mJ.unwrap(), direct.metrics.strain_energy_mJ.unwrap());
+        println!("delta {delta}: path {a:.12e} mJ, direct {b:.12e} mJ");
+        assert!((a - b).abs() <= 1e-8 * b.abs(), "delta {delta}: path {a} mJ, direct {b} mJ");
+        // R ≤ 1e-10 bounds the residual by 1e-5 of the reaction: the reactions agree to that.
+        let (ra, rb) = (level.metrics.edge_reaction_N.unwrap(), direct.metrics.edge_reaction_N.unwrap());
+        assert!((ra - rb).abs() <= 1e-5 * rb.abs(), "delta {delta}: reaction {ra} against {rb} N");
+    }
+    // The summary row is the last level's state with the counts of every level.
+    assert_eq!(result.metrics.strain_energy_mJ, result.path[2].metrics.strain_energy_mJ);
+    assert_eq!(result.metrics.nr_iterations, result.path.iter().map(|l| l.metrics.nr_iterations).sum::<u64>());
+}
+
+#[test]
+fn a_prestrain_without_poisson_contraction_gives_the_closed_form_reaction() {
+    // With ν = 0 the prestrained sheet is in homogeneous uniaxial stress along y: Green strain
+    // E_yy = ε + ε²/2, S_yy = E E_yy, and the moved edge carries (1 + ε) S_yy t lx along y.
+    use wrinkle::model::dofs::UY;
+    use wrinkle::scene::imperfection::Imperfection;
+    let eps = 0.01;
+    let mut m = Membrane { nx: 38, ny: 8, delta: 0.0, prestrain: eps, imperfection: Imperfection { amplitude: 0.0, ..Imperfection::default() }, ..Membrane::shear() };
+    m.material.poisson_ratio = 0.0;
+    let (model, mut state) = m.build().unwrap();
+    let st = SolverSettings { method: Method::Newton, ..SolverSettings::default() };
+    assert!(solve(&model, &st, &mut state, 1.0).unwrap().converged());
+    let got = wrinkle::post::wrinkles::prescribed_reaction(&model, &state, UY);
+    let expected = (1.0 + eps) * m.material.youngs_modulus * (eps + 0.5 * eps * eps) * m.thickness * m.lx;
+    println!("reaction {got} N, closed form {expected} N");
+    assert!((got - expected).abs() <= 1e-9 * expected, "{got} N against {expected} N");
+}
+
+#[test]
+fn a_thick_strip_sags_under_its_weight_as_a_clamped_plate_strip() {
+    // The sheared sheet at δ = 0 is a plate clamped along y = 0 and y = ly. Far from its free
+    // ends it bends cylindrically: w(ly/2) = q ly⁴ / (384 D), q = ρ t g, D = E t³/(12(1−ν²))
+    // (Timoshenko & Woinowsky-Krieger §4). 2 mm thick, the sag is 0.003 t: linear.
+    let case = case_of("name = \"g\"\nscene = \"shear\"\n[mesh]\nnx = 96\nny = 32\n[geometry]\nthickness = 2.0\n[load]\ndelta = 0.0\ngravity = 9810.0\n[imperfection]\namplitude = 0.0\n");
+    let m = Membrane::from_params(&case.params).unwrap();
+    let (model, mut state) = m.build().unwrap();
+    let st = SolverSettings { method: Method::Newton, ..SolverSettings::default() };
+    assert!(solve(&model, &st, &mut state, 1.0).unwrap().converged());
+    let centre = (0..model.mesh.n_nodes()).find(|&n| (model.mesh.nodes[n][0] - 190.0).abs() < 1e-9 && (model.mesh.nodes[n][1] - 64.0).abs() < 1e-9).unwrap();
+    let got = state.displacement[centre][2];
+    let (e, nu, t) = (m.material.youngs_modulus, m.material.poisson_ratio, m.thickness);
+    // g = 9.81 m/s² = 9810 mm/s² in the model's units (N, mm, t).
+    let q = m.material.density * t * 9810.0;
+    let expected = -q * m.ly.powi(4) / (384.0 * e * t.powi(3) / (12.0 * (1.0 - nu * nu)));
+    println!("centre w {got:.6e} mm, strip {expected:.6e} mm ({:+.3} %)", 100.0 * (got / expected - 1.0));
+    assert!((got / expected - 1.0).abs() < 0.01, "{got} mm against {expected} mm");
+}

@@ -67,6 +67,13 @@ fn bad_input_is_refused_naming_the_key_and_the_line() {
         ("[mesh]\nelement_size = 1e-300\n", "an element size too small", &["test.toml:4", "mesh.element_size"]),
         ("[solver]\nhistory_stride = [1, 2]\n", "a study-wide key given a list", &["test.toml:4", "solver.history_stride", "one value"]),
         ("[solver]\nmax_wall_s = 0.0\n", "a zero time limit", &["test.toml:4", "solver.max_wall_s"]),
+        ("[load]\npath = []\n", "an empty path", &["test.toml:4", "load.path", "no level"]),
+        ("[load]\npath = [1.0, \"two\"]\n", "a path with a word", &["test.toml:4", "load.path", "a number as a level"]),
+        ("[load]\npath = 3.0\n", "a path that is no list", &["test.toml:4", "load.path", "a list of numbers"]),
+        ("[load]\npath = [1.0, nan]\n", "a non-finite level", &["test.toml:4", "load.path", "level 2"]),
+        ("[load]\ndelta = 2.0\npath = [1.0, 2.0]\n", "delta and a path", &["test.toml:4", "load.delta", "not both"]),
+        ("[load]\nprestrain = -1.0\n", "a prestrain of -100 %", &["test.toml:4", "load.prestrain", "> -1"]),
+        ("[load]\ngravity = inf\n", "infinite gravity", &["test.toml:4", "load.gravity", "finite"]),
     ];
     for (tail, what, needles) in cases {
         let msg = error_of(&format!("{base}{tail}"));
@@ -78,6 +85,8 @@ fn bad_input_is_refused_naming_the_key_and_the_line() {
     assert!(msg.contains("test.toml:2") && msg.contains("unknown scene"), "{msg}");
     let msg = error_of("name = \"x\"\nscene = \"toggle\"\n[output]\nsection_at = 10.0\n");
     assert!(msg.contains("test.toml:4") && msg.contains("does not apply to scene 'toggle'"), "{msg}");
+    let msg = error_of("name = \"x\"\nscene = \"tension\"\n[load]\nprestrain = 0.01\n");
+    assert!(msg.contains("test.toml:4") && msg.contains("does not apply to scene 'tension'"), "{msg}");
     let msg = error_of("name = \"x\"\n");
     assert!(msg.contains("scene"), "missing key: {msg}");
 }
@@ -289,4 +298,40 @@ fn vtu_files_hold_the_fields_of_every_case_and_the_collection_lists_them() {
         assert_eq!(values("connectivity"), conn);
         assert_eq!(values("offsets"), (1..=f.connectivity.len()).map(|i| (4 * i) as f64).collect::<Vec<_>>());
     }
+}
+
+#[test]
+fn a_load_path_writes_one_row_and_one_field_record_per_level() {
+    let out = tmp("path");
+    let text = "name = \"p\"\nscene = \"shear\"\n[mesh]\nnx = 24\nny = 8\n[load]\npath = [[1.0, 2.0, 1.0], [2.0]]\n[solver]\nmax_steps = 200000\n";
+    let study = parse(text).unwrap();
+    let cases = study.cases();
+    assert_eq!(cases.len(), 2, "a list of paths is a grid axis");
+    // The case's delta is its last level; the path enters the id.
+    assert_eq!(cases[0].load(), 1.0);
+    assert!(cases[0].parameters().iter().any(|(k, v)| *k == "load_path" && v == "[1.0,2.0,1.0]"), "{:?}", cases[0].parameters());
+    study::run(&study, &opts(&out, 2)).unwrap();
+    let path = wrinkle::output::parquet::read(&out.join("path.parquet")).unwrap();
+    assert_eq!(path.height(), 4);
+    let delta: Vec<f64> = path.column("delta_mm").unwrap().f64().unwrap().into_no_null_iter().collect();
+    let level: Vec<u64> = path.column("level").unwrap().u64().unwrap().into_no_null_iter().collect();
+    assert_eq!((delta, level), (vec![1.0, 2.0, 1.0, 2.0], vec![0, 1, 2, 0]));
+    let summary = wrinkle::output::parquet::read(&out.join("summary.parquet")).unwrap();
+    let energy = |df: &DataFrame, row: usize| df.column("strain_energy_mJ").unwrap().f64().unwrap().get(row).unwrap();
+    // The summary row of the first case is its last level.
+    assert_eq!(energy(&summary, 0), energy(&path, 2));
+    // The fields of every level: one record each, and the last one is fields/<id>.nc.
+    let f = wrinkle::output::netcdf::read_fields(&out.join("fields").join(format!("{}.nc", cases[0].id))).unwrap();
+    let mut r = netcdf3::FileReader::open(out.join("fields").join(format!("{}.path.nc", cases[0].id))).unwrap();
+    assert_eq!(r.data_set().num_records(), Some(3));
+    let uz = r.read_var("u_z").unwrap().get_f64_into().unwrap();
+    let n = f.u.len();
+    assert_eq!(uz[2 * n..], f.u.iter().map(|u| u[2]).collect::<Vec<_>>()[..]);
+    // The resolved study names the paths and not delta, and gives the same cases again.
+    let again = Study::load(&out.join("study.toml")).unwrap();
+    assert_eq!(again.cases().iter().map(|c| c.id.clone()).collect::<Vec<_>>(), cases.iter().map(|c| c.id.clone()).collect::<Vec<_>>());
+    // Resume: a case without its path file is not complete.
+    std::fs::remove_file(out.join("cases").join(format!("{}.path.parquet", cases[0].id))).unwrap();
+    let stats = study::run(&study, &RunOptions { resume: true, ..opts(&out, 2) }).unwrap();
+    assert_eq!((stats.skipped, stats.ran), (1, 1));
 }

@@ -31,6 +31,7 @@ pub enum Dof {
 pub struct DofMap {
     dofs: Vec<[Dof; DOFS_PER_NODE]>,
     n_free: usize,
+    prescribed_motion: bool,
 }
 
 impl DofMap {
@@ -45,7 +46,8 @@ impl DofMap {
                 }
             }
         }
-        DofMap { dofs, n_free: n }
+        let prescribed_motion = dofs.iter().flatten().any(|d| matches!(d, Dof::Prescribed(v) if *v != 0.0));
+        DofMap { dofs, n_free: n, prescribed_motion }
     }
 
     /// Number of free DOFs (equations).
@@ -66,6 +68,11 @@ impl DofMap {
             Dof::Free(e) => Some(e),
             _ => None,
         }
+    }
+
+    /// True when some DOF is prescribed to a non-zero value (displacement control).
+    pub fn has_prescribed_motion(&self) -> bool {
+        self.prescribed_motion
     }
 
     /// Number of nodes.

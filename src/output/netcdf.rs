@@ -139,6 +139,19 @@ pub enum CaseValue {
     Text(String),
 }
 
+impl CaseValue {
+    /// A summary cell as a value (nulls as NaN or "", booleans as 0 / 1).
+    pub fn of(cell: &super::parquet::Cell) -> CaseValue {
+        use super::parquet::Cell;
+        match cell {
+            Cell::Str(v) => CaseValue::Text(v.clone().unwrap_or_default()),
+            Cell::F64(v) => CaseValue::Number(v.unwrap_or(f64::NAN)),
+            Cell::U64(v) => CaseValue::Number(v.map_or(f64::NAN, |x| x as f64)),
+            Cell::Bool(v) => CaseValue::Number(v.map_or(f64::NAN, |x| if x { 1.0 } else { 0.0 })),
+        }
+    }
+}
+
 /// A per-case variable of `write_ensemble`: a coordinate along `case` (the parameters) or a
 /// data variable (the results).
 #[derive(Clone, Debug, PartialEq)]
@@ -153,11 +166,40 @@ pub struct CaseColumn {
     pub values: Vec<CaseValue>,
 }
 
+impl Fields {
+    /// The fields of a state (what `write_fields` stores and `read_fields` returns).
+    pub fn of(model: &Model, state: &State, stresses: &[ElementStress]) -> Fields {
+        let ne = model.elements.len();
+        let have = stresses.len() == ne;
+        let per = |g: &dyn Fn(&ElementStress) -> f64| -> Vec<f64> { if have { stresses.iter().map(g).collect() } else { vec![f64::NAN; ne] } };
+        Fields {
+            x: model.mesh.nodes.clone(),
+            u: state.displacement.clone(),
+            connectivity: model.elements.iter().map(|e| e.nodes).collect(),
+            sigma_1: per(&|s| s.sigma_1),
+            sigma_2: per(&|s| s.sigma_2),
+            wrinkle_direction: per(&|s| s.direction_deg),
+            membrane_state: if have { stresses.iter().map(|s| s.state as i32).collect() } else { vec![-1; ne] },
+        }
+    }
+}
+
 /// The fields of several cases on one mesh in one file (`fields.nc`): record dimension `case`,
 /// the reference x, y and the connectivity once, z, u and the element fields per case, and
 /// `columns` along `case`. The cases' field files are read one at a time through `load`, so
 /// memory holds one case.
-pub fn write_ensemble(path: &Path, columns: &[CaseColumn], cases: usize, mut load: impl FnMut(usize) -> Result<Fields, OutputError>) -> Result<(), OutputError> {
+pub fn write_ensemble(path: &Path, columns: &[CaseColumn], cases: usize, load: impl FnMut(usize) -> Result<Fields, OutputError>) -> Result<(), OutputError> {
+    write_records(path, ("case", "final states of the cases of one mesh"), columns, cases, load)
+}
+
+/// The levels of one case's load path in one file (`fields/<case_id>.path.nc`): as
+/// `write_ensemble`, with record dimension `level`.
+pub fn write_path(path: &Path, columns: &[CaseColumn], levels: &[Fields]) -> Result<(), OutputError> {
+    write_records(path, ("level", "the states of one case along its load path"), columns, levels.len(), |i| Ok(levels[i].clone()))
+}
+
+/// Records of fields on one mesh: `record` names the record dimension and the title.
+fn write_records(path: &Path, (record, title): (&str, &str), columns: &[CaseColumn], cases: usize, mut load: impl FnMut(usize) -> Result<Fields, OutputError>) -> Result<(), OutputError> {
     let first = load(0)?;
     let (nn, ne) = (first.x.len(), first.connectivity.len());
     let nchar = columns
@@ -172,7 +214,7 @@ pub fn write_ensemble(path: &Path, columns: &[CaseColumn], cases: usize, mut loa
         .max(1);
     let mut ds = DataSet::new();
     let d = |r: Result<(), netcdf3::InvalidDataSet>| r.map_err(|e| enc(path, e));
-    d(ds.set_unlimited_dim("case", cases))?;
+    d(ds.set_unlimited_dim(record, cases))?;
     d(ds.add_fixed_dim("node", nn))?;
     d(ds.add_fixed_dim("element", ne))?;
     d(ds.add_fixed_dim("corner", 4))?;
@@ -198,33 +240,33 @@ pub fn write_ensemble(path: &Path, columns: &[CaseColumn], cases: usize, mut loa
         ("wrinkle_direction", "degree", "direction of sigma_1 from the x axis, in (-90, 90]"),
     ];
     for (name, units, long) in node_vars {
-        d(ds.add_var_f64(name, &["case", "node"]))?;
+        d(ds.add_var_f64(name, &[record, "node"]))?;
         d(ds.add_var_attr_string(name, "units", units))?;
         d(ds.add_var_attr_string(name, "long_name", long))?;
         d(ds.add_var_attr_string(name, "coordinates", &coordinates))?;
     }
     for (name, units, long) in element_vars {
-        d(ds.add_var_f64(name, &["case", "element"]))?;
+        d(ds.add_var_f64(name, &[record, "element"]))?;
         d(ds.add_var_attr_string(name, "units", units))?;
         d(ds.add_var_attr_string(name, "long_name", long))?;
         d(ds.add_var_attr_string(name, "coordinates", &coordinates))?;
     }
-    d(ds.add_var_i32("membrane_state", &["case", "element"]))?;
+    d(ds.add_var_i32("membrane_state", &[record, "element"]))?;
     d(ds.add_var_attr_string("membrane_state", "long_name", "0 taut, 1 wrinkled, 2 slack (as in the per-case files)"))?;
     d(ds.add_var_attr_string("membrane_state", "coordinates", &coordinates))?;
     for c in columns {
         match c.values.first() {
             Some(CaseValue::Text(_)) => {
-                d(ds.add_var_u8(&c.name, &["case", "nchar"]))?;
+                d(ds.add_var_u8(&c.name, &[record, "nchar"]))?;
                 // CF: xarray decodes the character array to str.
                 d(ds.add_var_attr_string(&c.name, "_Encoding", "utf-8"))?;
             }
-            _ => d(ds.add_var_f64(&c.name, &["case"]))?,
+            _ => d(ds.add_var_f64(&c.name, &[record]))?,
         }
         d(ds.add_var_attr_string(&c.name, "units", &c.units))?;
     }
     d(ds.add_global_attr_string("Conventions", "CF-1.8"))?;
-    d(ds.add_global_attr_string("title", "wrinkle: final states of the cases of one mesh"))?;
+    d(ds.add_global_attr_string("title", format!("wrinkle: {title}")))?;
     d(ds.add_global_attr_string("source", format!("wrinkle {}", env!("CARGO_PKG_VERSION"))))?;
     atomic_write(path, |tmp| {
         let mut w = FileWriter::open(tmp).map_err(|e| enc(tmp, e))?;

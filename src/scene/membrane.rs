@@ -11,7 +11,7 @@
 //! artificial shock of moving one edge by δ in one step.
 
 use super::imperfection::{Imperfection, ImperfectionMode};
-use crate::model::dofs::{ROT1, ROT2, UX, UZ};
+use crate::model::dofs::{ROT1, ROT2, UX, UY, UZ};
 use crate::model::mesh::mapped_grid;
 use crate::model::section::{Material, ShellSection};
 use crate::model::state::State;
@@ -45,6 +45,11 @@ pub struct Membrane {
     pub ny: usize,
     /// Prescribed edge displacement δ, mm.
     pub delta: f64,
+    /// Strain across the sheared sheet: the moved edge is also displaced by prestrain × ly
+    /// along y (shear only; 0 for tension).
+    pub prestrain: f64,
+    /// Acceleration of gravity along −z, mm/s² (the sheet's weight ρ t g per unit area).
+    pub gravity: f64,
     /// Pseudo-bifurcation imperfection.
     pub imperfection: Imperfection,
     /// Element formulation.
@@ -59,12 +64,12 @@ pub const KAPTON: Material = Material { youngs_modulus: 3530.0, poisson_ratio: 0
 impl Membrane {
     /// The sheared sheet of the paper (Table 3).
     pub fn shear() -> Membrane {
-        Membrane { loading: Loading::Shear, lx: 380.0, ly: 128.0, thickness: 0.025, material: KAPTON, nx: 95, ny: 32, delta: 3.0, imperfection: Imperfection::default(), formulation: Default::default(), element: Default::default() }
+        Membrane { loading: Loading::Shear, lx: 380.0, ly: 128.0, thickness: 0.025, material: KAPTON, nx: 95, ny: 32, delta: 3.0, prestrain: 0.0, gravity: 0.0, imperfection: Imperfection::default(), formulation: Default::default(), element: Default::default() }
     }
 
     /// The stretched sheet of the paper (Table 4).
     pub fn tension() -> Membrane {
-        Membrane { loading: Loading::Tension, lx: 380.0, ly: 200.0, thickness: 0.025, material: KAPTON, nx: 152, ny: 80, delta: 25.0, imperfection: Imperfection::default(), formulation: Default::default(), element: Default::default() }
+        Membrane { loading: Loading::Tension, lx: 380.0, ly: 200.0, thickness: 0.025, material: KAPTON, nx: 152, ny: 80, delta: 25.0, prestrain: 0.0, gravity: 0.0, imperfection: Imperfection::default(), formulation: Default::default(), element: Default::default() }
     }
 
     /// The scene's membrane with a case's mesh, section, material, load and imperfection
@@ -78,6 +83,8 @@ impl Membrane {
             nx: p.usize(&super::NX),
             ny: p.usize(&super::NY),
             delta: p.f64(&super::DELTA),
+            prestrain: p.f64(&super::PRESTRAIN),
+            gravity: p.f64(&super::GRAVITY),
             imperfection: Imperfection::from_params(p),
             formulation: crate::element::Formulation::from_params(p),
             element: crate::element::ElementConstants::from_params(p),
@@ -112,6 +119,12 @@ impl Membrane {
         }
         if !self.delta.is_finite() {
             return Err(ModelError::InvalidBoundary(format!("delta = {} mm is not finite", self.delta)));
+        }
+        if !(self.prestrain.is_finite() && self.prestrain > -1.0) || (self.prestrain != 0.0 && self.loading != Loading::Shear) {
+            return Err(ModelError::InvalidBoundary(format!("prestrain = {} must be finite, > -1, and is for the sheared sheet only", self.prestrain)));
+        }
+        if !self.gravity.is_finite() {
+            return Err(ModelError::InvalidBoundary(format!("gravity = {} mm/s^2 is not finite", self.gravity)));
         }
         let (lx, ly) = (self.lx, self.ly);
         let flat = mapped_grid(self.nx, self.ny, |a, b| [a * lx, b * ly, 0.0])?;
@@ -148,7 +161,17 @@ impl Membrane {
             } else if on_moved(x) {
                 b.clamp(n)?;
                 b.prescribe(n, UX, self.delta)?;
+                if self.prestrain != 0.0 {
+                    b.prescribe(n, UY, self.prestrain * ly)?;
+                }
             }
+        }
+        if self.gravity != 0.0 && in_plane {
+            return Err(ModelError::InvalidBoundary("gravity acts out of plane, and membrane_tf holds the sheet in its plane: use a shell element".into()));
+        }
+        if self.gravity != 0.0 {
+            // Dead weight per unit reference area, ρ t g along −z (N/mm²: t/mm³ · mm · mm/s²).
+            b.surface_load([0.0, 0.0, -self.material.density * self.thickness * self.gravity])?;
         }
         let model = b.build()?;
         let mut state = State::reference(&model);
@@ -160,6 +183,10 @@ impl Membrane {
             };
             if model.dofs.equation(n, UX).is_some() {
                 state.displacement[n][UX] = self.delta * share;
+            }
+            // The prestrain's homogeneous field u_y = prestrain · y (shear: share = y / ly).
+            if self.prestrain != 0.0 && model.dofs.equation(n, UY).is_some() {
+                state.displacement[n][UY] = self.prestrain * ly * share;
             }
             if self.imperfection.mode == ImperfectionMode::Displacement && model.dofs.equation(n, UZ).is_some() {
                 state.displacement[n][UZ] = offsets[n];

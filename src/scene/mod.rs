@@ -212,6 +212,76 @@ pub static APEX_LOAD: ParamDef = ParamDef {
     ..THICKNESS_LIKE
 };
 
+fn shear_only(s: SceneKind) -> bool {
+    s == SceneKind::Shear
+}
+
+fn levels_check(v: &Value, _: SceneKind) -> Result<(), String> {
+    match v {
+        Value::Levels(x) => match x.iter().position(|l| !l.is_finite()) {
+            Some(i) => Err(format!("level {} is {}: every level must be finite", i + 1, x[i])),
+            None => Ok(()),
+        },
+        _ => Ok(()),
+    }
+}
+
+/// A load path: the loads one case takes in order, each relaxed from the previous state
+/// (issue 9, item 4): δ in mm (membranes) or P in N (toggle). The case's δ or P is its last
+/// level, so giving both keys is an error; empty (the default): one solve at δ or P.
+pub static PATH: ParamDef = ParamDef {
+    table: "load",
+    key: "path",
+    column: Some("load_path"),
+    kind: Kind::Levels,
+    unit: "mm (membranes) or N (toggle)",
+    doc: "loads taken in order by one case, each relaxed from the previous state: delta (mm) or P (N); one row per level in path.parquet",
+    in_id: InId::IfNotDefault,
+    scope: Scope::Case,
+    axis: None,
+    range: false,
+    default: |_| Value::Levels(&[]),
+    check: levels_check,
+    applies: checks::every_scene,
+    relevant: checks::always,
+    label: None,
+};
+
+/// Strain across the sheared sheet (along y, between the clamped edges), held from the first
+/// level on: the moved edge is also displaced by prestrain × ly along y.
+pub static PRESTRAIN: ParamDef = ParamDef {
+    table: "load",
+    key: "prestrain",
+    column: Some("prestrain"),
+    unit: "",
+    doc: "engineering strain across the sheared sheet (moved edge displaced by prestrain x ly along y), held during the shear",
+    in_id: InId::IfNotDefault,
+    default: |_| Value::Float(0.0),
+    check: prestrain_check,
+    applies: shear_only,
+    ..THICKNESS_LIKE
+};
+
+fn prestrain_check(v: &Value, _: SceneKind) -> Result<(), String> {
+    let x = checks::float(v);
+    if x.is_finite() && x > -1.0 { Ok(()) } else { Err(format!("must be finite and > -1 (a strain), got {x}")) }
+}
+
+/// Acceleration of gravity acting on the sheet along −z (its weight, out of plane), mm/s²
+/// like every input (9810 on Earth).
+pub static GRAVITY: ParamDef = ParamDef {
+    table: "load",
+    key: "gravity",
+    column: Some("gravity_mm_per_s2"),
+    unit: "mm/s^2",
+    doc: "acceleration of gravity along -z on the sheet's mass (density x thickness per unit area), mm/s^2: 9810 for its weight on Earth",
+    in_id: InId::IfNotDefault,
+    default: |_| Value::Float(0.0),
+    check: checks::finite,
+    applies: membranes,
+    ..THICKNESS_LIKE
+};
+
 // The float parameters of this module share these fields.
 const THICKNESS_LIKE: ParamDef = ParamDef {
     table: "",
@@ -232,9 +302,36 @@ const THICKNESS_LIKE: ParamDef = ParamDef {
 };
 
 /// The scene-level parameters, in registry order (mesh, geometry, material, load).
-pub static PARAMS: &[&ParamDef] = &[&NX, &NY, &THICKNESS, &YOUNGS_MODULUS, &POISSON_RATIO, &DELTA, &APEX_LOAD];
+pub static PARAMS: &[&ParamDef] = &[&NX, &NY, &THICKNESS, &YOUNGS_MODULUS, &POISSON_RATIO, &DELTA, &APEX_LOAD, &PATH, &PRESTRAIN, &GRAVITY];
+
+/// The parameter that carries the scene's load: δ (membranes) or P (toggle).
+pub fn load_param(scene: SceneKind) -> &'static ParamDef {
+    if scene == SceneKind::Toggle { &APEX_LOAD } else { &DELTA }
+}
 
 /// The load factor parameter's value for the case: δ (mm) or P (N).
 pub fn load(p: &Params) -> f64 {
-    if p.scene == SceneKind::Toggle { p.f64(&APEX_LOAD) } else { p.f64(&DELTA) }
+    p.f64(load_param(p.scene))
+}
+
+/// The loads a case takes in order: its path, or its δ / P alone.
+pub fn levels(p: &Params) -> Vec<f64> {
+    match p.levels(&PATH) {
+        [] => vec![load(p)],
+        path => path.to_vec(),
+    }
+}
+
+/// A case with a path carries its last level as its δ or P (what the summary row measured).
+pub fn settle_path(p: &mut Params) {
+    if let Some(&last) = p.levels(&PATH).last() {
+        p.set(load_param(p.scene), Value::Float(last));
+    }
+}
+
+/// The case's parameters at one level of its path.
+pub fn at_level(p: &Params, level: f64) -> Params {
+    let mut q = p.clone();
+    q.set(load_param(p.scene), Value::Float(level));
+    q
 }

@@ -5,7 +5,10 @@ use crate::model::dofs::{DOFS_PER_NODE, UZ};
 use crate::model::Model;
 
 /// R = ‖r‖²/‖F‖² on the free DOFs (paper eq 6). With no external force on the free DOFs
-/// (displacement control, eq 7) the scale is the reaction: ‖Q on constrained DOFs‖². Neither
+/// (displacement control, eq 7) the scale is the reaction: ‖Q on constrained DOFs‖². With
+/// both (a sheet moved at an edge and loaded by its weight) it is the larger of the two: the
+/// weight of a 25 µm sheet is 10⁻⁴ of its edge reaction, and R against it alone would ask
+/// for a residual far below what the reaction's round-off allows. Neither
 /// may fall below `floor2` (`round_off_floor`): a scale made of round-off (δ = 0, a tiny load
 /// step) would keep R at O(1) or at 1e-8 however exact the state is. When all three vanish
 /// (an unloaded model with no floor) the scale is 1, so R = ‖r‖².
@@ -22,7 +25,7 @@ pub fn residual_measure(model: &Model, f_nodal: &[f64], q_nodal: &[f64], r_free:
             }
         }
     }
-    let scale = if f2 > 0.0 { f2 } else { constrained_norm2(model, q_nodal) }.max(floor2);
+    let scale = if f2 > 0.0 && !model.dofs.has_prescribed_motion() { f2 } else { f2.max(constrained_norm2(model, q_nodal)) }.max(floor2);
     if scale > 0.0 { r2 / scale } else { r2 }
 }
 

@@ -227,12 +227,40 @@ pub fn parameter_cells(case: &Case) -> Record {
 /// Everything a finished case produces.
 #[derive(Clone, Debug)]
 pub struct CaseResult {
-    /// Summary metrics.
+    /// Summary metrics: the last level's state, the solver's counts and wall time summed over
+    /// the levels.
     pub metrics: CaseMetrics,
     /// History rows.
     pub history: Vec<HistoryRecord>,
     /// Model and final state for the field file (None when set-up failed).
     pub fields: Option<(Model, State, Vec<ElementStress>)>,
+    /// A case with a load path: one entry per level reached, in order (empty without a path).
+    pub path: Vec<LevelResult>,
+}
+
+/// One level of a load path.
+#[derive(Clone, Debug)]
+pub struct LevelResult {
+    /// The level's δ (mm) or P (N).
+    pub load: f64,
+    /// What the level measured (its own counts and wall time).
+    pub metrics: CaseMetrics,
+    /// Its fields (as in `fields/<case_id>.nc`).
+    pub fields: crate::output::netcdf::Fields,
+}
+
+/// The rows of `path.parquet` of a case: case id, level (0-based), the level's load in the
+/// column of the scene's load parameter (`delta_mm`, `load_N`), and the metric columns.
+pub fn path_records(case: &Case, path: &[LevelResult]) -> Vec<Record> {
+    let column = crate::scene::load_param(case.scene).column.unwrap_or("load");
+    path.iter()
+        .enumerate()
+        .map(|(k, l)| {
+            let mut row: Record = vec![("case_id".into(), Cell::Str(Some(case.id.clone()))), ("level".into(), Cell::U64(Some(k as u64))), (column.into(), Cell::F64(Some(l.load)))];
+            row.extend(l.metrics.cells().into_iter().map(|(k, c)| (k.to_string(), c)));
+            row
+        })
+        .collect()
 }
 
 /// Why a case could not even start.
@@ -272,31 +300,33 @@ pub fn membrane_section(scene: SceneKind, section_at: Option<f64>) -> Option<(f6
     Some((m.lx, m.ly, line))
 }
 
-fn build(case: &Case, section_at: Option<f64>) -> Result<(Built, f64), CaseError> {
-    match Membrane::from_params(&case.params) {
+fn build(params: &crate::param::Params, section_at: Option<f64>) -> Result<(Built, f64), CaseError> {
+    match Membrane::from_params(params) {
         None => {
-            let t = Toggle::from_params(&case.params).build()?;
+            let t = Toggle::from_params(params).build()?;
             let start = State::reference(&t.model);
             // The toggle model carries 1 N: the load factor is P.
-            Ok((Built { model: t.model.clone(), start, probe: Probe::Toggle(t) }, case.load()))
+            Ok((Built { model: t.model.clone(), start, probe: Probe::Toggle(t) }, crate::scene::load(params)))
         }
         Some(m) => {
             let (model, start) = m.build()?;
-            let (lx, ly, line) = membrane_section(case.scene, section_at).expect("a membrane scene");
+            let (lx, ly, line) = membrane_section(params.scene, section_at).expect("a membrane scene");
             Ok((Built { model, start, probe: Probe::Membrane { nx: m.nx, ny: m.ny, lx, ly, line } }, 1.0))
         }
     }
 }
 
-fn history_rows(case_id: &str, report: &SolveReport) -> Vec<HistoryRecord> {
+/// The history rows of one solve, its steps counted from `offset` (the steps of the earlier
+/// levels of a path).
+fn history_rows(case_id: &str, report: &SolveReport, offset: u64) -> Vec<HistoryRecord> {
     let mut rows: Vec<HistoryRecord> = report
         .history
         .iter()
-        .map(|h| HistoryRecord { case_id: case_id.into(), step: h.step as u64, phase: h.phase.name(), residual: h.residual, displacement: h.displacement, kinetic_energy: h.kinetic_energy, event: None })
+        .map(|h| HistoryRecord { case_id: case_id.into(), step: offset + h.step as u64, phase: h.phase.name(), residual: h.residual, displacement: h.displacement, kinetic_energy: h.kinetic_energy, event: None })
         .collect();
     for sw in &report.switches {
         let event = format!("to_{}:{}", sw.to.name(), sw.reason.name());
-        rows.push(HistoryRecord { case_id: case_id.into(), step: sw.step as u64, phase: sw.to.name(), residual: f64::NAN, displacement: f64::NAN, kinetic_energy: f64::NAN, event: Some(event) });
+        rows.push(HistoryRecord { case_id: case_id.into(), step: offset + sw.step as u64, phase: sw.to.name(), residual: f64::NAN, displacement: f64::NAN, kinetic_energy: f64::NAN, event: Some(event) });
     }
     rows.sort_by_key(|r| (r.step, r.event.is_none()));
     rows
@@ -330,20 +360,78 @@ fn in_plane_metrics(model: &Model, stresses: &[ElementStress], (nx, ny, lx, ly):
 /// Run one case. A case that fails to converge is a result (`converged = false`); a case whose
 /// model cannot be built is a row with outcome `setup_failed` and the reason in the error.
 /// `section_at` moves the membranes' section line (mm; None = the scene's mid-line).
+///
+/// A case with a load path (`[load] path`) solves its levels in order. Each level starts from
+/// the previous level's state plus the difference of the two levels' start states: the
+/// homogeneous field of the change in the prescribed edge motion (the imperfection cancels),
+/// nothing for the toggle, whose load is a force. A level that ends without converging ends
+/// the path there.
 pub fn run_case(case: &Case, section_at: Option<f64>) -> (CaseResult, Option<CaseError>) {
-    let mut row = CaseMetrics::setup_failed();
-    let (built, load_factor) = match build(case, section_at) {
-        Ok(b) => b,
-        Err(e) => return (CaseResult { metrics: row, history: Vec::new(), fields: None }, Some(e)),
-    };
-    let Built { model, start, probe } = built;
-    let mut state = start;
+    let levels = crate::scene::levels(&case.params);
+    let with_path = !case.params.levels(&crate::scene::PATH).is_empty();
+    let mut total = CaseMetrics::setup_failed();
+    let mut result = CaseResult { metrics: total.clone(), history: Vec::new(), fields: None, path: Vec::new() };
+    let mut carried: Option<(State, State)> = None;
+    let mut offset = 0u64;
+    for (k, &level) in levels.iter().enumerate() {
+        let params = crate::scene::at_level(&case.params, level);
+        let (built, load_factor) = match build(&params, section_at) {
+            Ok(b) => b,
+            Err(e) => return (CaseResult { metrics: if k == 0 { total } else { result.metrics }, ..result }, Some(e)),
+        };
+        let Built { model, start, probe } = built;
+        let mut state = match carried.take() {
+            None => start.clone(),
+            Some((previous, previous_start)) => {
+                let mut s = previous;
+                for ((u, a), b) in s.displacement.iter_mut().zip(&start.displacement).zip(&previous_start.displacement) {
+                    for i in 0..3 {
+                        u[i] += a[i] - b[i];
+                    }
+                }
+                s
+            }
+        };
+        let report = match solve(&model, &case.solver, &mut state, load_factor) {
+            Ok(r) => r,
+            Err(e) => return (CaseResult { metrics: if k == 0 { total } else { result.metrics }, ..result }, Some(e.into())),
+        };
+        let mut row = CaseMetrics::setup_failed();
+        row.threads = case.solver.threads as u64;
+        let stresses = measure(&params, &model, &state, &probe, &report, &mut row);
+        if k > 0 {
+            result.history.push(HistoryRecord { case_id: case.id.clone(), step: offset, phase: "level", residual: f64::NAN, displacement: f64::NAN, kinetic_energy: f64::NAN, event: Some(format!("level:{k}:{level:?}")) });
+        }
+        result.history.extend(history_rows(&case.id, &report, offset));
+        offset = result.history.last().map_or(offset, |h| h.step + 1);
+        // The summary row: this level's state, the counts and time of every level so far.
+        let mut summed = row.clone();
+        if k > 0 {
+            for (sum, earlier) in [(&mut summed.dr_steps, total.dr_steps), (&mut summed.nr_iterations, total.nr_iterations), (&mut summed.residual_evals, total.residual_evals), (&mut summed.tangent_evals, total.tangent_evals), (&mut summed.factorizations, total.factorizations), (&mut summed.gate_checks, total.gate_checks), (&mut summed.switches, total.switches)] {
+                *sum += earlier;
+            }
+            summed.wall_s += total.wall_s;
+        }
+        total = summed;
+        if with_path {
+            result.path.push(LevelResult { load: level, metrics: row.clone(), fields: crate::output::netcdf::Fields::of(&model, &state, &stresses) });
+        }
+        let go_on = row.converged && state.is_finite();
+        result.metrics = total.clone();
+        result.fields = Some((model, state.clone(), stresses));
+        if !go_on {
+            break;
+        }
+        carried = Some((state, start));
+    }
+    (result, None)
+}
+
+/// Measure a solved state into `row`; returns the element stresses (empty when the state is
+/// not finite).
+fn measure(params: &crate::param::Params, model: &Model, state: &State, probe: &Probe, report: &SolveReport, row: &mut CaseMetrics) -> Vec<ElementStress> {
     row.n_elements = model.elements.len() as u64;
     row.n_dofs = model.dofs.n_free() as u64;
-    let report = match solve(&model, &case.solver, &mut state, load_factor) {
-        Ok(r) => r,
-        Err(e) => return (CaseResult { metrics: row, history: Vec::new(), fields: None }, Some(e.into())),
-    };
     row.converged = report.converged();
     // A converged state whose tangent has negative pivots is an equilibrium, but not a stable
     // one: an outcome of its own.
@@ -353,7 +441,6 @@ pub fn run_case(case: &Case, section_at: Option<f64>) -> (CaseResult, Option<Cas
     row.nr_iterations = report.nr_iterations as u64;
     row.residual_evals = report.residual_evals as u64;
     row.tangent_evals = report.tangent_evals as u64;
-    row.threads = case.solver.threads as u64;
     row.factorizations = report.factorizations as u64;
     row.gate_checks = report.gate_checks as u64;
     row.switches = report.switches.len() as u64;
@@ -362,13 +449,13 @@ pub fn run_case(case: &Case, section_at: Option<f64>) -> (CaseResult, Option<Cas
     row.wall_s = report.wall_s;
     row.strain_energy_mJ = report.strain_energy.is_finite().then_some(report.strain_energy);
     let finite = state.is_finite();
-    let stresses = if finite { element_stresses(&model, &state) } else { Vec::new() };
-    match &probe {
-        Probe::Toggle(t) => row.apex_deflection_mm = finite.then(|| t.apex_deflection(&state)),
+    let stresses = if finite { element_stresses(model, state) } else { Vec::new() };
+    match probe {
+        Probe::Toggle(t) => row.apex_deflection_mm = finite.then(|| t.apex_deflection(state)),
         Probe::Membrane { nx, ny, lx, ly, line } if finite => {
             // The tension field is flat: it has no w to measure (its estimates stand instead).
-            if !crate::element::is_tension_field(&case.params) {
-                let z: Vec<f64> = (0..model.mesh.n_nodes()).map(|n| state.position(&model, n)[2]).collect();
+            if !crate::element::is_tension_field(params) {
+                let z: Vec<f64> = (0..model.mesh.n_nodes()).map(|n| state.position(model, n)[2]).collect();
                 row.max_abs_w_mm = Some(z.iter().fold(0.0, |m: f64, w| m.max(w.abs())));
                 let profile = section_profile(&z, *nx, *ny, *lx, *ly, *line);
                 let (count, wavelength) = count_and_wavelength(&profile);
@@ -382,17 +469,16 @@ pub fn run_case(case: &Case, section_at: Option<f64>) -> (CaseResult, Option<Cas
                 row.dominant_wavelength_mm = dominant_wavelength(&profile);
                 // The central region: the middle half of the sheet in x and in y.
                 let (qx, qy) = (0.25 * lx, 0.25 * ly);
-                row.crest_angle_deg = crest_angle(&model, &state, |c| (c[0] - 2.0 * qx).abs() <= qx && (c[1] - 2.0 * qy).abs() <= qy);
+                row.crest_angle_deg = crest_angle(model, state, |c| (c[0] - 2.0 * qx).abs() <= qx && (c[1] - 2.0 * qy).abs() <= qy);
             }
-            let parts = energy_parts(&model, &state);
+            let parts = energy_parts(model, state);
             row.membrane_energy_mJ = Some(parts[0]);
             row.bending_energy_mJ = Some(parts[1]);
-            row.edge_reaction_N = Some(prescribed_reaction(&model, &state, crate::model::dofs::UX));
+            row.edge_reaction_N = Some(prescribed_reaction(model, state, crate::model::dofs::UX));
             row.wrinkled_fraction = Some(wrinkled_fraction(&stresses));
-            in_plane_metrics(&model, &stresses, (*nx, *ny, *lx, *ly), *line, &mut row);
+            in_plane_metrics(model, &stresses, (*nx, *ny, *lx, *ly), *line, row);
         }
         Probe::Membrane { .. } => {}
     }
-    let history = history_rows(&case.id, &report);
-    (CaseResult { metrics: row, history, fields: Some((model, state, stresses)) }, None)
+    stresses
 }

@@ -15,6 +15,9 @@ use toml::Spanned;
 /// allocated; split it into several studies or shards).
 pub const MAX_CASES: u64 = 10_000_000;
 
+/// The most levels one load path may have.
+pub const MAX_LEVELS: usize = 10_000;
+
 fn section_check(v: &Value, scene: SceneKind) -> Result<(), String> {
     let x = checks::float(v);
     let Some((lx, ly)) = scene.sides() else { return Ok(()) };
@@ -128,6 +131,24 @@ impl Checker<'_> {
                 Err(_) => Err(found("an integer out of range")),
             },
             (Kind::Bool, DeValue::Boolean(b)) => Ok(Value::Bool(*b)),
+            (Kind::Levels, DeValue::Array(items)) => {
+                if items.is_empty() {
+                    return Err(self.err(&key, v.span(), "an empty list has no level (leave the key out for one solve)"));
+                }
+                if items.len() > MAX_LEVELS {
+                    return Err(self.err(&key, v.span(), format!("{} levels are more than the {MAX_LEVELS} one case may take", items.len())));
+                }
+                let mut levels = Vec::with_capacity(items.len());
+                for x in items {
+                    let number = match x.get_ref() {
+                        DeValue::Float(f) => f.as_str().replace('_', "").parse::<f64>().ok(),
+                        DeValue::Integer(i) => i64::from_str_radix(i.as_str(), i.radix()).ok().map(|n| n as f64),
+                        other => return Err(self.err(&key, x.span(), format!("expected a number as a level, found {}", article(other.type_str())))),
+                    };
+                    levels.push(number.ok_or_else(|| self.err(&key, x.span(), "an unreadable number"))?);
+                }
+                Ok(Value::levels(levels))
+            }
             (Kind::Choice(names), DeValue::String(s)) => names
                 .iter()
                 .find(|n| **n == s.as_ref())
@@ -140,7 +161,10 @@ impl Checker<'_> {
     /// A parameter's values: a scalar, a list, or (seeds) an inclusive range.
     fn values(&self, def: &ParamDef, v: &Spanned<DeValue>) -> Result<Vec<Value>, StudyError> {
         let key = def.dotted();
+        // A list of numbers is one value of a levels parameter; a list of lists, an axis.
+        let axis_of_levels = |items: &[Spanned<DeValue>]| !items.is_empty() && items.iter().all(|x| matches!(x.get_ref(), DeValue::Array(_)));
         match v.get_ref() {
+            DeValue::Array(items) if def.kind == Kind::Levels && !axis_of_levels(items) => Ok(vec![self.scalar(def, v)?]),
             DeValue::Array(items) => {
                 if def.scope == Scope::Study {
                     return Err(self.err(&key, v.span(), "takes one value for the whole study, not a list"));
@@ -280,6 +304,12 @@ impl Study {
             }
         }
 
+        // A path sets the case's δ or P (its last level): both given would contradict.
+        let load_def = crate::scene::load_param(scene);
+        if let (Some(_), Some((_, _, span))) = (given.iter().find(|(d, _, _)| std::ptr::eq(*d, &crate::scene::PATH)), given.iter().find(|(d, _, _)| std::ptr::eq(*d, load_def))) {
+            return Err(c.err(&load_def.dotted(), span.clone(), format!("give either {} or load.path, not both: a path's last level is the case's {}", load_def.dotted(), load_def.key)));
+        }
+
         // The grid: one axis per case-scope parameter in registry order; parameters sharing
         // an axis name (the mesh) form one axis, a product of their lists or `element_size`.
         let mut base = Params::defaults(scene);
@@ -346,6 +376,7 @@ impl Study {
             Value::UInt(x) => toml::Value::Integer(i64::try_from(*x).unwrap_or(i64::MAX)),
             Value::Bool(x) => toml::Value::Boolean(*x),
             Value::Text(x) => toml::Value::String(x.to_string()),
+            Value::Levels(x) => toml::Value::Array(x.iter().map(|v| toml::Value::Float(*v)).collect()),
         };
         let mut put = |table: &str, key: &str, value: toml::Value| {
             let t = doc.entry(table.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
@@ -358,6 +389,12 @@ impl Study {
                 Scope::Study => to_toml(&self.base.value(def)),
                 Scope::Case => {
                     if def.axis == Some("mesh") && self.element_size.is_some() {
+                        continue;
+                    }
+                    // No path is the key left out (an empty path is refused); with a path,
+                    // δ or P is its last level and is left out too.
+                    let has_path = self.grid.factor(&crate::scene::PATH).iter().any(|v| *v != Value::Levels(&[]));
+                    if (std::ptr::eq(def, &crate::scene::PATH) && !has_path) || (std::ptr::eq(def, crate::scene::load_param(self.scene)) && has_path) {
                         continue;
                     }
                     toml::Value::Array(self.grid.factor(def).iter().map(to_toml).collect())

@@ -247,18 +247,12 @@ fn write_datasets(out: &Path, df: &DataFrame, by_id: &BTreeMap<String, Case>, st
         let path = out.join(if several { format!("fields_{nx}x{ny}.nc") } else { "fields.nc".to_string() });
         let mut columns: Vec<CaseColumn> = Vec::new();
         let cells: Vec<Record> = rows.iter().map(|&r| parameter_cells(&by_id[ids[r].as_deref().unwrap_or("")])).collect();
-        let text = |c: &Cell| match c {
-            Cell::Str(v) => CaseValue::Text(v.clone().unwrap_or_default()),
-            Cell::F64(v) => CaseValue::Number(v.unwrap_or(f64::NAN)),
-            Cell::U64(v) => CaseValue::Number(v.map_or(f64::NAN, |x| x as f64)),
-            Cell::Bool(v) => CaseValue::Number(v.map_or(f64::NAN, |x| if x { 1.0 } else { 0.0 })),
-        };
         columns.push(CaseColumn { name: "case_id".into(), units: "1".into(), coordinate: true, values: rows.iter().map(|&r| CaseValue::Text(ids[r].clone().unwrap_or_default())).collect() });
         let registry = crate::param::registry();
         for (j, (name, _)) in cells[0].iter().enumerate() {
             let def = registry.iter().find(|d| d.column == Some(name.as_str()));
             let units = def.map_or("1", |d| if d.unit.is_empty() { "1" } else { d.unit });
-            columns.push(CaseColumn { name: name.clone(), units: units.into(), coordinate: true, values: cells.iter().map(|c| text(&c[j].1)).collect() });
+            columns.push(CaseColumn { name: name.clone(), units: units.into(), coordinate: true, values: cells.iter().map(|c| CaseValue::of(&c[j].1)).collect() });
         }
         let number = |name: &str| column_f64(df, name);
         for (name, units) in [("strain_energy_mJ", "mJ"), ("wrinkle_count", "1"), ("wavelength_mm", "mm"), ("max_abs_w_mm", "mm"), ("negative_pivots", "1")] {

@@ -129,6 +129,7 @@ impl Grid {
             if !params.all_relevant() {
                 continue;
             }
+            crate::scene::settle_path(&mut params);
             let solver = SolverSettings::from_params(&params);
             let mut case = Case { id: String::new(), index, scene: self.scene, params, solver };
             let canonical: Vec<String> = case.parameters().iter().map(|(k, v)| format!("{k}={v}")).collect();

@@ -292,6 +292,7 @@ pub fn write_report(out: &Path) -> Result<(), StudyError> {
 
     models_side_by_side(&mut md, &done, &rows);
     monte_carlo(&mut md, out, &plots, &done, &mut figures)?;
+    load_path(&mut md, out, &plots, &done, &mut figures)?;
 
     // Colour maps of w and section profiles (membranes).
     if let Some((lx, ly, line)) = membrane_section(study.scene, study.output.section_at) {
@@ -421,6 +422,74 @@ pub fn write_report(out: &Path) -> Result<(), StudyError> {
         }
     }
     crate::output::atomic_write_text(&out.join("report.md"), &md)?;
+    Ok(())
+}
+
+/// Issue 9's load paths (`path.parquet`): per group of cases equal but for the seed, and per
+/// level, the mean ± standard deviation over the seeds of the crest count, the central crest
+/// spacing and amplitude, and the edge reaction; a figure of the crest count along the path
+/// (loading and unloading branches show as two curves when they differ).
+fn load_path(md: &mut String, out: &Path, plots: &Path, done: &[&Case], figures: &mut Vec<String>) -> Result<(), StudyError> {
+    use super::ensemble::{column_f64, column_str, group_of};
+    use crate::post::statistics::sample;
+    let file = out.join("path.parquet");
+    if !file.is_file() {
+        return Ok(());
+    }
+    let df = parquet::read(&file)?;
+    let (ids, level) = (column_str(&df, "case_id"), column_f64(&df, "level"));
+    let by_id: BTreeMap<&str, &Case> = done.iter().map(|c| (c.id.as_str(), *c)).collect();
+    let Some(first) = done.first() else { return Ok(()) };
+    let load = column_f64(&df, crate::scene::load_param(first.scene).column.unwrap_or("delta_mm"));
+    let metrics = ["crest_count", "crest_count_central", "crest_spacing_central_mm", "central_amplitude_mm", "edge_reaction_N", "strain_energy_mJ"];
+    let values: Vec<Vec<Option<f64>>> = metrics.iter().map(|m| column_f64(&df, m)).collect();
+    let (outcome, pivots) = (column_str(&df, "outcome"), column_f64(&df, "negative_pivots"));
+    // (group, level) → rows of the cases that reached that level.
+    let mut cells: BTreeMap<(String, u64), Vec<usize>> = BTreeMap::new();
+    for r in 0..df.height() {
+        let (Some(id), Some(k)) = (ids[r].as_deref(), level[r]) else { continue };
+        let Some(case) = by_id.get(id) else { continue };
+        cells.entry((group_of(case).1, k as u64)).or_default().push(r);
+    }
+    let vary: Vec<&str> = varying(done).into_iter().filter(|k| *k != "seed" && *k != "load_path").collect();
+    let load_unit = if first.scene == SceneKind::Toggle { "P (N)" } else { "δ (mm)" };
+    let _ = writeln!(md, "\n## Load path\n");
+    let _ = writeln!(md, "Each case takes the loads of its path in order, each level relaxed from the previous state (`path.parquet`, `fields/<case_id>.path.nc`). Mean ± standard deviation over the cases of a group (equal but for the seed) that reached the level converged; stable: no negative pivot.\n");
+    let _ = writeln!(md, "| group | level | {load_unit} | cases (stable) | crests | central crests | central spacing (mm) | central amplitude (mm) | edge reaction (N) | strain energy (mJ) |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
+    let mut curves: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
+    for ((group, k), rows) in &cells {
+        let ok: Vec<usize> = rows.iter().copied().filter(|&r| matches!(outcome[r].as_deref(), Some("converged" | "converged_unstable"))).collect();
+        let stable = ok.iter().filter(|&&r| pivots[r] == Some(0.0)).count();
+        let stats: Vec<String> = values
+            .iter()
+            .zip([1, 1, 1, 3, 2, 3])
+            .map(|(v, p)| {
+                let s = sample(ok.iter().filter_map(|&r| v[r]));
+                match (s.mean, s.std) {
+                    (Some(m), Some(d)) => format!("{m:.p$} ± {d:.p$}"),
+                    (Some(m), None) => format!("{m:.p$}"),
+                    _ => "–".into(),
+                }
+            })
+            .collect();
+        let label = by_id.get(ids[rows[0]].as_deref().unwrap_or("")).map_or(String::new(), |c| label_of(c, &vary));
+        let delta = load[rows[0]].unwrap_or(f64::NAN);
+        let _ = writeln!(md, "| {label} | {k} | {delta} | {} ({stable}) | {} |", ok.len(), stats.join(" | "));
+        if let Some(m) = sample(ok.iter().filter_map(|&r| values[0][r])).mean {
+            curves.entry(if label.is_empty() { group.clone() } else { label.clone() }).or_default().push((delta, m));
+        }
+    }
+    if !curves.is_empty() {
+        let name = "load_path_crests.png".to_string();
+        let series: Vec<crate::output::charts::Series> = curves
+            .iter()
+            .take(MAX_FIGURES)
+            .map(|(g, points)| crate::output::charts::Series { label: if curves.len() == 1 { "mean crest count".into() } else { g.clone() }, points: points.clone(), markers: true, line: true })
+            .collect();
+        line_chart(&plots.join(&name), &Axes { title: "crests along the load path (mean over seeds)", x_label: load_unit, y_label: "crests along the section line", log_x: false, log_y: false }, &series)?;
+        figures.push(name);
+    }
     Ok(())
 }
 

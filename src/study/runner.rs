@@ -8,8 +8,10 @@
 //! summary.parquet                one row per case (this run's selection)
 //! history.parquet                convergence histories
 //! report.md, plots/*.png         tables and figures (see `report`)
+//! path.parquet                   one row per level of every case with a load path
 //! fields/<case_id>.nc            final fields (NetCDF-3, 64-bit offset)
-//! cases/<case_id>.summary.parquet, cases/<case_id>.history.parquet
+//! fields/<case_id>.path.nc       every level of a load path (record dimension `level`)
+//! cases/<case_id>.summary.parquet, cases/<case_id>.history.parquet, cases/<case_id>.path.parquet
 //!                                per-case results; the summary file is written last and marks
 //!                                the case complete for --resume
 //! ```
@@ -93,6 +95,14 @@ fn history_file(out: &Path, id: &str) -> PathBuf {
     out.join("cases").join(format!("{id}.history.parquet"))
 }
 
+fn path_file(out: &Path, id: &str) -> PathBuf {
+    out.join("cases").join(format!("{id}.path.parquet"))
+}
+
+fn path_fields_file(out: &Path, id: &str) -> PathBuf {
+    out.join("fields").join(format!("{id}.path.nc"))
+}
+
 fn fields_file(out: &Path, id: &str) -> PathBuf {
     out.join("fields").join(format!("{id}.nc"))
 }
@@ -127,6 +137,7 @@ fn complete(study: &Study, out: &Path, case: &Case) -> bool {
         && (!study.output.history || history_file(out, &case.id).is_file())
         && (!study.output.fields || fields_file(out, &case.id).is_file())
         && (!study.output.vtu || vtu_file(out, &case.id).is_file())
+        && (case.params.levels(&crate::scene::PATH).is_empty() || path_file(out, &case.id).is_file())
 }
 
 /// Attribute names of `scipy.io.netcdf_file` objects (scipy stores global attributes as
@@ -139,6 +150,30 @@ fn netcdf_name(column: &str) -> &'static str {
         "mode" => "imperfection_mode",
         _ => "reserved_name",
     }
+}
+
+/// The per-level variables of `fields/<case_id>.path.nc`: the path's rows (`path.parquet`)
+/// with the level and its load as coordinates.
+fn level_columns(case: &Case, path: &[super::case::LevelResult]) -> Vec<netcdf::CaseColumn> {
+    let records = super::case::path_records(case, path);
+    let Some(first) = records.first() else { return Vec::new() };
+    let load_column = crate::scene::load_param(case.scene).column.unwrap_or("load");
+    let load_unit = crate::scene::load_param(case.scene).unit;
+    (0..first.len())
+        .filter_map(|j| {
+            let name = first[j].0.as_str();
+            let values = records.iter().map(|r| netcdf::CaseValue::of(&r[j].1)).collect();
+            let coordinate = name == "level" || name == load_column;
+            let units = if name == load_column { load_unit.split_whitespace().next().unwrap_or("1").to_string() } else { unit_of(name) };
+            (name != "case_id").then(|| netcdf::CaseColumn { name: name.to_string(), units, coordinate, values })
+        })
+        .collect()
+}
+
+/// CF units of a metric column, from its name's suffix.
+fn unit_of(column: &str) -> String {
+    let suffixes = [("_mm", "mm"), ("_mJ", "mJ"), ("_N_per_mm", "N/mm"), ("_N", "N"), ("_deg", "degree"), ("_s", "s")];
+    suffixes.iter().find(|(s, _)| column.ends_with(s)).map_or("1", |(_, u)| u).to_string()
 }
 
 /// Write one finished case: fields, history, then the summary (the completion marker).
@@ -159,6 +194,13 @@ fn write_case(study: &Study, out: &Path, case: &Case, result: &mut CaseResult) -
         if let Some((model, state, stresses)) = &result.fields {
             crate::output::vtu::write_case(&vtu_file(out, id), model, state, stresses)?;
         }
+    }
+    if !result.path.is_empty() {
+        if study.output.fields {
+            netcdf::write_path(&path_fields_file(out, id), &level_columns(case, &result.path), &result.path.iter().map(|l| l.fields.clone()).collect::<Vec<_>>())?;
+        }
+        let mut p = parquet::frame(&super::case::path_records(case, &result.path)).map_err(|e| OutputError::Encode { path: path_file(out, id), message: e.to_string() })?;
+        parquet::write(&path_file(out, id), &mut p)?;
     }
     if study.output.history {
         let mut h = parquet::history_frame(&result.history).map_err(|e| OutputError::Encode { path: history_file(out, id), message: e.to_string() })?;
@@ -319,6 +361,18 @@ fn combine(out: &Path, ids: &[String], history: bool, template: Option<&crate::o
     if history {
         parquet::write(&history_path, &mut histories.finish())?;
     }
+    // path.parquet: the levels of the cases with a load path (none: no file).
+    let mut paths: Option<parquet::Stack> = None;
+    for id in ids {
+        let p = path_file(out, id);
+        if p.is_file() {
+            let f = parquet::read(&p)?;
+            paths.get_or_insert_with(|| parquet::Stack::new(f.schema().as_ref().clone())).push(f).map_err(|e| enc(p.clone(), e))?;
+        }
+    }
+    if let Some(stack) = paths {
+        parquet::write(&out.join("path.parquet"), &mut stack.finish())?;
+    }
     Ok(())
 }
 
@@ -368,6 +422,8 @@ pub fn merge(inputs: &[PathBuf], out: &Path, force: bool) -> Result<usize, Study
                 Ok(())
             };
             copy(fields_file(dir, id), fields_file(out, id))?;
+            copy(path_fields_file(dir, id), path_fields_file(out, id))?;
+            copy(path_file(dir, id), path_file(out, id))?;
             copy(vtu_file(dir, id), vtu_file(out, id))?;
             if history_file(dir, id).is_file() {
                 have_history = true;

@@ -6,7 +6,7 @@
 
 use wrinkle::model::state::State;
 use wrinkle::scene::toggle::Toggle;
-use wrinkle::solver::{solve, Method, SolverSettings, Budget, HybridSettings};
+use wrinkle::solver::{solve, Method, SolverSettings, HybridSettings};
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(|a, b| a.partial_cmp(b).unwrap());

@@ -26,9 +26,11 @@ def main(out: str, expected_cases: int) -> None:
     assert summary["case_id"].n_unique() == expected_cases
     assert summary.schema["converged"] == pl.Boolean
     history = pl.read_parquet(os.path.join(out, "history.parquet"))
-    assert set(history["phase"].unique().to_list()) <= {"dr", "nr"}
+    # "level" marks the start of each level of a load path (an event row).
+    assert set(history["phase"].unique().to_list()) <= {"dr", "nr", "level"}
+    assert history.filter(pl.col("phase") == "level")["event"].str.starts_with("level:").all()
     assert set(history["case_id"].unique().to_list()) <= set(summary["case_id"].to_list())
-    fields = sorted(glob.glob(os.path.join(out, "fields", "*.nc")))
+    fields = sorted(f for f in glob.glob(os.path.join(out, "fields", "*.nc")) if not f.endswith(".path.nc"))
     assert len(fields) == expected_cases, f"{len(fields)} field files"
     for f in fields:
         # The scipy engine is xarray's default for NetCDF-3 when netCDF4 is absent; a global
@@ -100,7 +102,33 @@ def main(out: str, expected_cases: int) -> None:
         with xr.open_dataset(os.path.join(out, "fields", tf["case_id"][0] + ".nc")) as ds:
             assert ds["wrinkle_direction"].attrs["units"] == "degree"
             assert float(abs(ds["u_z"]).max()) == 0.0, "the tension field stays in its plane"
+    if os.path.exists(os.path.join(out, "path.parquet")):
+        check_path(out, summary)
     print(f"{out}: {summary.height} cases, {history.height} history rows, {len(fields)} field files read by xarray and polars")
+
+
+def check_path(out: str, summary: pl.DataFrame) -> None:
+    """Load paths: one row per level in path.parquet, the same levels as records of
+    fields/<case_id>.path.nc (dimension `level`, the load as a coordinate), the last record
+    equal to fields/<case_id>.nc and the last row's metrics to the summary row."""
+    path = pl.read_parquet(os.path.join(out, "path.parquet"))
+    key = "load_N" if "load_N" in path.columns else "delta_mm"
+    for case_id, rows in path.group_by("case_id"):
+        case_id = case_id[0]
+        rows = rows.sort("level")
+        assert rows["level"].to_list() == list(range(rows.height))
+        last = summary.filter(pl.col("case_id") == case_id)
+        assert last["strain_energy_mJ"][0] == rows["strain_energy_mJ"][-1]
+        assert last[key][0] == rows[key][-1], "the case's load is its last level"
+        with xr.open_dataset(os.path.join(out, "fields", case_id + ".path.nc")) as ds, \
+                xr.open_dataset(os.path.join(out, "fields", case_id + ".nc")) as final:
+            assert ds.sizes["level"] == rows.height and key in ds.coords
+            assert ds[key].values.tolist() == rows[key].to_list()
+            assert ds["u_z"].dims == ("level", "node")
+            assert (ds["u_z"].isel(level=-1).values == final["u_z"].values).all()
+            by_load = ds["strain_energy_mJ"].groupby(key).max()
+            assert by_load.sizes[key] == len(set(rows[key].to_list()))
+        print(f"{out}: {case_id}: {rows.height} levels, crests {rows['crest_count'].to_list()}")
 
 
 if __name__ == "__main__":
