@@ -335,3 +335,94 @@ fn a_load_path_writes_one_row_and_one_field_record_per_level() {
     let stats = study::run(&study, &RunOptions { resume: true, ..opts(&out, 2) }).unwrap();
     assert_eq!((stats.skipped, stats.ran), (1, 1));
 }
+
+/// The case of a one-case study file of `studies/`.
+fn only_case(file: &str) -> wrinkle::study::Case {
+    let study = Study::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("studies").join(file)).unwrap();
+    study.cases().into_iter().next().unwrap()
+}
+
+#[test]
+fn a_mesh_file_in_the_built_in_order_reproduces_the_sheared_sheet() {
+    // studies/meshes/shear-10mm.msh is ci-smoke's 38 x 13 mesh, written by gmsh in the
+    // built-in node order; with its supports it is the same model, imperfection and start.
+    let from_file = only_case("mesh-shear-structured.toml");
+    let built_in = Study::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/ci-smoke.toml")).unwrap().cases().into_iter().find(|c| c.solver.method.name() == "hybrid").unwrap();
+    // The resolved study (absolute mesh path, supports as tables) names the same case.
+    let out = tmp("mesh-resolved");
+    let st = study::run(&Study::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/mesh-shear-structured.toml")).unwrap(), &opts(&out, 1)).unwrap();
+    assert_eq!(st.ran, 1);
+    assert_eq!(Study::load(&out.join("study.toml")).unwrap().cases()[0].id, from_file.id);
+    let (a, ea) = wrinkle::study::case::run_case(&from_file, None);
+    let (b, eb) = wrinkle::study::case::run_case(&built_in, None);
+    assert!(ea.is_none() && eb.is_none());
+    let (ma, mb) = (&a.metrics, &b.metrics);
+    let (wa, wb) = (ma.strain_energy_mJ.unwrap(), mb.strain_energy_mJ.unwrap());
+    println!("mesh file {wa} mJ, {:?} crests; scene shear {wb} mJ, {:?} crests", ma.crest_count, mb.crest_count);
+    assert!((wa - wb).abs() <= 1e-9 * wb, "{wa} against {wb} mJ");
+    assert!(ma.converged && ma.crest_count.unwrap() > 5);
+    assert_eq!((ma.crest_count, ma.crest_count_central, ma.wrinkle_count, ma.negative_pivots), (mb.crest_count, mb.crest_count_central, mb.wrinkle_count, mb.negative_pivots));
+    assert_eq!(from_file.mesh_file.as_ref().unwrap().mesh.nodes.len(), 39 * 14);
+    // The binary twin of the file reads to the same mesh (its hash differs: other bytes).
+    let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/mesh-shear-structured.toml")).unwrap();
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("studies");
+    let binary = Study::parse(&text.replace("shear-10mm.msh", "shear-10mm-binary.msh"), &dir.join("binary.toml")).unwrap();
+    let (m1, m2) = (&binary.mesh_file.as_ref().unwrap().mesh, &from_file.mesh_file.as_ref().unwrap().mesh);
+    // gmsh writes ASCII coordinates with 16 significant digits, binary ones exactly.
+    let gap = m1.nodes.iter().zip(&m2.nodes).flat_map(|(a, b)| (0..3).map(move |k| (a[k] - b[k]).abs())).fold(0.0, f64::max);
+    assert!(gap <= 1e-13 && m1.nodes.len() == m2.nodes.len(), "coordinates differ by {gap} mm");
+    assert!(m1.quads == m2.quads && m1.groups == m2.groups && m1.node_tags == m2.node_tags, "connectivity, groups or tags differ");
+    assert_ne!(binary.cases()[0].id, from_file.id, "the file's hash enters the id");
+}
+
+#[test]
+fn bad_mesh_inputs_are_refused_with_the_file_and_what_is_wrong() {
+    let dir = tmp("bad-mesh");
+    std::fs::create_dir_all(&dir).unwrap();
+    // Two quadrilaterals, a named line "left" and the surface "sheet".
+    let msh = "$MeshFormat\n4.1 0 8\n$EndMeshFormat\n$PhysicalNames\n2\n1 1 \"left\"\n2 2 \"sheet\"\n$EndPhysicalNames\n$Entities\n0 1 1 0\n5 0 0 0 0 1 0 1 1 0\n9 0 0 0 2 1 0 1 2 0\n$EndEntities\n$Nodes\n1 6 1 6\n2 9 0 6\n1\n2\n3\n4\n5\n6\n0 0 0\n1 0 0\n2 0 0\n0 1 0\n1 1 0\n2 1 0\n$EndNodes\n$Elements\n2 3 1 3\n1 5 1 1\n1 1 4\n2 9 3 2\n2 1 2 5 4\n3 2 3 6 5\n$EndElements\n";
+    std::fs::write(dir.join("ok.msh"), msh).unwrap();
+    std::fs::write(dir.join("tri.msh"), msh.replace("2 9 3 2\n2 1 2 5 4\n3 2 3 6 5", "2 9 2 2\n2 1 2 5\n3 2 3 6")).unwrap();
+    std::fs::write(dir.join("cut.msh"), &msh[..msh.len() - 40]).unwrap();
+    std::fs::write(dir.join("old.msh"), msh.replace("4.1 0 8", "2.2 0 8")).unwrap();
+    std::fs::write(dir.join("loose.msh"), msh.replace("1 6 1 6\n2 9 0 6\n1\n2\n3\n4\n5\n6\n", "1 7 1 7\n2 9 0 7\n1\n2\n3\n4\n5\n6\n7\n").replace("2 1 0\n$EndNodes", "2 1 0\n3 3 0\n$EndNodes")).unwrap();
+    let study = |file: &str, tail: &str| format!("name = \"m\"\nscene = \"mesh\"\n[mesh]\nfile = \"{file}\"\n{tail}");
+    let support = "[[support]]\ngroup = \"left\"\nfix = \"all\"\n";
+    let cases: &[(String, &[&str])] = &[
+        (study("ok.msh", "[[support]]\ngroup = \"right\"\nfix = \"all\"\n"), &["b.toml:6", "support[1].group", "no physical group 'right'", "left, sheet"]),
+        (study("tri.msh", support), &["b.toml:4", "mesh.file", "tri.msh", "triangles"]),
+        (study("cut.msh", support), &["b.toml:4", "cut.msh"]),
+        (study("old.msh", support), &["b.toml:4", "only 4.1"]),
+        (study("loose.msh", support), &["b.toml:4", "node 7", "belongs to no quadrilateral"]),
+        (study("missing.msh", support), &["b.toml:4", "missing.msh"]),
+        (study("ok.msh", ""), &["needs at least one [[support]]"]),
+        (study("ok.msh", "[[support]]\ngroup = \"sheet\"\nfix = \"all\"\n"), &["b.toml:5", "every DOF"]),
+        (study("ok.msh", "[[support]]\ngroup = \"sheet\"\nfix = \"all\"\n[[support]]\ngroup = \"left\"\nfix = \"all\"\ndisplace = { u_x = 1.0 }\n"), &["node 1", "'sheet'", "'left'", "u_x"]),
+        (study("ok.msh", "[[support]]\ngroup = \"left\"\nfix = [\"u_w\"]\n"), &["b.toml:7", "support[1].fix", "unknown DOF 'u_w'"]),
+        (study("ok.msh", "[[support]]\ngroup = \"left\"\ndisplace = { rot_1 = 1.0 }\n"), &["b.toml:7", "support[1].displace", "rot_1"]),
+        (study("ok.msh", &format!("{support}[[force]]\ngroup = \"sheet\"\nvalue = [1.0, 2.0]\n")), &["b.toml:10", "force[1].value"]),
+        (study("ok.msh", &format!("{support}[[force]]\ngroup = \"left\"\nvalue = [1.0, nan, 0.0]\n")), &["b.toml:10", "finite"]),
+        ("name = \"m\"\nscene = \"mesh\"\n[[support]]\ngroup = \"left\"\nfix = \"all\"\n".into(), &["mesh.file", "needs [mesh] file"]),
+        ("name = \"m\"\nscene = \"shear\"\n[[support]]\ngroup = \"left\"\nfix = \"all\"\n".into(), &["b.toml:3", "scene 'mesh' only"]),
+        (study("ok.msh", &format!("{support}[mesh]\nnx = 3\n")), &["duplicate"]),
+        (study("ok.msh", &format!("{support}[output]\nsection = [0.0, 0.5, 0.0, 0.5]\n")), &["b.toml:9", "output.section", "two distinct points"]),
+    ];
+    for (text, needles) in cases {
+        let msg = Study::parse(text, &dir.join("b.toml")).expect_err(text).to_string();
+        for n in *needles {
+            assert!(msg.contains(n), "'{n}' missing from: {msg}\n--- study:\n{text}");
+        }
+    }
+    // The binary: one line on stderr, exit status not 0, nothing written.
+    std::fs::write(dir.join("tri.toml"), study("tri.msh", support)).unwrap();
+    let out = dir.join("out");
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_wrinkle")).args(["run"]).arg(dir.join("tri.toml")).arg("--out").arg(&out).output().unwrap();
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(!run.status.success() && stderr.trim().lines().count() == 1 && stderr.contains("triangles"), "{stderr}");
+    assert!(!out.exists());
+    // The good mesh solves: the sheet hangs from its left edge under a tip force.
+    std::fs::write(dir.join("ok.toml"), study("ok.msh", &format!("{support}[[force]]\ngroup = \"sheet\"\nvalue = [0.6, 0.0, 0.0]\n[solver]\nmethod = \"newton\"\n"))).unwrap();
+    let s = Study::load(&dir.join("ok.toml")).unwrap();
+    let (r, e) = wrinkle::study::case::run_case(&s.cases()[0], None);
+    assert!(e.is_none() && r.metrics.converged, "{:?}", r.metrics.outcome);
+}

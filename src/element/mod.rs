@@ -61,7 +61,9 @@ impl Formulation {
     /// paper's 2.5 mm mesh; the toggle keeps the paper's `mitc4`.
     pub fn default_in(scene: SceneKind) -> Formulation {
         match scene {
-            SceneKind::Shear => Formulation::Mitc4Rm,
+            // A user's sheet may have its crests across the mesh lines: the element without
+            // membrane locking under twist.
+            SceneKind::Shear | SceneKind::Mesh => Formulation::Mitc4Rm,
             SceneKind::Tension | SceneKind::Toggle => Formulation::Mitc4,
         }
     }
@@ -88,7 +90,7 @@ pub static KIND: ParamDef = ParamDef {
     range: false,
     default: |scene| Value::Text(Formulation::default_in(scene).name()),
     check: |v, scene| match v {
-        Value::Text(name) if *name == Formulation::MembraneTf.name() && scene.membrane().is_none() => Err("membrane_tf is an in-plane membrane: it applies to the membrane scenes (shear, tension), not to the toggle".into()),
+        Value::Text(name) if *name == Formulation::MembraneTf.name() && scene.membrane().is_none() => Err("membrane_tf is an in-plane membrane: it applies to the built-in membrane scenes (shear, tension), not to the toggle or a mesh file".into()),
         _ => Ok(()),
     },
     applies: checks::every_scene,

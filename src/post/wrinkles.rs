@@ -132,6 +132,56 @@ pub fn section_profile(z: &[f64], nx: usize, ny: usize, lx: f64, ly: f64, line: 
     }
 }
 
+/// Profile (s, w) along the segment from `a` to `b` (reference x, y, mm) over any quadrilateral
+/// mesh: w = `z` (one value per node) where the segment crosses an element edge, interpolated
+/// linearly along that edge (the bilinear field is linear on its edges), s the distance from
+/// `a`. Edges along the segment are skipped: their end nodes are crossings of the edges that
+/// meet them. On a structured grid and a mesh line this is `section_profile` (the nodal values).
+pub fn line_profile(model: &Model, z: &[f64], a: [f64; 2], b: [f64; 2]) -> Vec<(f64, f64)> {
+    let d = [b[0] - a[0], b[1] - a[1]];
+    let length = (d[0] * d[0] + d[1] * d[1]).sqrt();
+    let mut points: Vec<(f64, f64)> = Vec::new();
+    if length == 0.0 || !length.is_finite() {
+        return points;
+    }
+    let cross = |u: [f64; 2], v: [f64; 2]| u[0] * v[1] - u[1] * v[0];
+    let mut seen = std::collections::HashSet::new();
+    for e in &model.elements {
+        for c in 0..4 {
+            let (i, j) = (e.nodes[c], e.nodes[(c + 1) % 4]);
+            if !seen.insert((i.min(j), i.max(j))) {
+                continue;
+            }
+            let (p, q) = (model.mesh.nodes[i], model.mesh.nodes[j]);
+            let edge = [q[0] - p[0], q[1] - p[1]];
+            let denom = cross(d, edge);
+            // Parallel (or degenerate) edges: skipped.
+            if denom.abs() <= 1e-12 * length * (edge[0].hypot(edge[1])) {
+                continue;
+            }
+            let ap = [p[0] - a[0], p[1] - a[1]];
+            let t = cross(ap, edge) / denom;
+            let s = cross(ap, d) / denom;
+            let tol = 1e-12;
+            if (-tol..=1.0 + tol).contains(&t) && (-tol..=1.0 + tol).contains(&s) {
+                let s = s.clamp(0.0, 1.0);
+                points.push((t.clamp(0.0, 1.0) * length, (1.0 - s) * z[i] + s * z[j]));
+            }
+        }
+    }
+    points.sort_by(|x, y| x.0.total_cmp(&y.0));
+    // One point per crossing: a node is met by every edge that ends there.
+    let merge = 1e-9 * length;
+    let mut out: Vec<(f64, f64)> = Vec::with_capacity(points.len());
+    for p in points {
+        match out.last() {
+            Some(last) if p.0 - last.0 <= merge => {}
+            _ => out.push(p),
+        }
+    }
+    out
+}
+
 /// Crest positions (s, w) of a profile, by the rule in the module documentation.
 pub fn crests(profile: &[(f64, f64)]) -> Vec<(f64, f64)> {
     let max = profile.iter().fold(0.0f64, |m, p| m.max(p.1.abs()));

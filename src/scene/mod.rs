@@ -1,8 +1,10 @@
-//! Scenes of the reference paper (design.md §4): models with their supports, loads and probes.
-//! This module owns the scene-level study parameters (mesh, geometry, material, load).
+//! Scenes of the reference paper (design.md §4): models with their supports, loads and probes,
+//! and the user's own meshes (`mesh_file`, issue 12). This module owns the scene-level study
+//! parameters (mesh, geometry, material, load).
 
 pub mod imperfection;
 pub mod membrane;
+pub mod mesh_file;
 pub mod toggle;
 
 use crate::param::{checks, InId, Kind, ParamDef, Params, Scope, Value};
@@ -18,11 +20,13 @@ pub enum SceneKind {
     Shear,
     /// The stretched Kapton sheet (δ in mm).
     Tension,
+    /// A gmsh mesh with the study's supports and forces (`mesh_file`; load factor λ).
+    Mesh,
 }
 
 impl SceneKind {
     /// Every scene.
-    pub const ALL: [SceneKind; 3] = [SceneKind::Toggle, SceneKind::Shear, SceneKind::Tension];
+    pub const ALL: [SceneKind; 4] = [SceneKind::Toggle, SceneKind::Shear, SceneKind::Tension, SceneKind::Mesh];
 
     /// Name in study files and outputs.
     pub fn name(self) -> &'static str {
@@ -30,13 +34,15 @@ impl SceneKind {
             SceneKind::Toggle => "toggle",
             SceneKind::Shear => "shear",
             SceneKind::Tension => "tension",
+            SceneKind::Mesh => "mesh",
         }
     }
 
-    /// The membrane of a membrane scene with the paper's values (None for the toggle).
+    /// The membrane of a built-in membrane scene with the paper's values (None for the toggle
+    /// and a mesh file).
     pub fn membrane(self) -> Option<Membrane> {
         match self {
-            SceneKind::Toggle => None,
+            SceneKind::Toggle | SceneKind::Mesh => None,
             SceneKind::Shear => Some(Membrane::shear()),
             SceneKind::Tension => Some(Membrane::tension()),
         }
@@ -47,16 +53,26 @@ impl SceneKind {
         self.membrane().map(|m| (m.lx, m.ly))
     }
 
-    /// True for the membranes.
+    /// True for the membranes (a mesh file is taken to be one: thin, imperfect, Kapton unless
+    /// the study says otherwise).
     pub fn is_membrane(self) -> bool {
         self != SceneKind::Toggle
+    }
+
+    /// The section, material and imperfection a scene starts from: the paper's Kapton sheet for
+    /// the membranes and mesh files, the toggle's section for the toggle.
+    fn sheet(self) -> Option<Membrane> {
+        match self {
+            SceneKind::Mesh => Some(Membrane::shear()),
+            s => s.membrane(),
+        }
     }
 }
 
 impl std::str::FromStr for SceneKind {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        SceneKind::ALL.into_iter().find(|k| k.name() == s).ok_or_else(|| format!("unknown scene '{s}' (expected toggle, shear or tension)"))
+        SceneKind::ALL.into_iter().find(|k| k.name() == s).ok_or_else(|| format!("unknown scene '{s}' (expected toggle, shear, tension or mesh)"))
     }
 }
 
@@ -88,7 +104,11 @@ fn poisson(v: &Value, _: SceneKind) -> Result<(), String> {
 }
 
 fn membranes(s: SceneKind) -> bool {
-    s.is_membrane()
+    s.membrane().is_some()
+}
+
+fn structured(s: SceneKind) -> bool {
+    s != SceneKind::Mesh
 }
 
 fn toggle_only(s: SceneKind) -> bool {
@@ -109,7 +129,7 @@ pub static NX: ParamDef = ParamDef {
     range: false,
     default: |s| Value::UInt(mesh_default(s).0),
     check: mesh_count,
-    applies: checks::every_scene,
+    applies: structured,
     relevant: checks::always,
     label: None,
 };
@@ -137,7 +157,7 @@ const NX_LIKE: ParamDef = ParamDef {
     range: false,
     default: |_| Value::UInt(1),
     check: mesh_count,
-    applies: checks::every_scene,
+    applies: structured,
     relevant: checks::always,
     label: None,
 };
@@ -154,7 +174,7 @@ pub static THICKNESS: ParamDef = ParamDef {
     scope: Scope::Case,
     axis: None,
     range: false,
-    default: |s| Value::Float(s.membrane().map_or(Toggle::default().thickness, |m| m.thickness)),
+    default: |s| Value::Float(s.sheet().map_or(Toggle::default().thickness, |m| m.thickness)),
     check: checks::finite_positive,
     applies: checks::every_scene,
     relevant: checks::always,
@@ -168,7 +188,7 @@ pub static YOUNGS_MODULUS: ParamDef = ParamDef {
     column: Some("E_MPa"),
     unit: "MPa",
     doc: "Young's modulus",
-    default: |s| Value::Float(s.membrane().map_or(Toggle::default().material, |m| m.material).youngs_modulus),
+    default: |s| Value::Float(s.sheet().map_or(Toggle::default().material, |m| m.material).youngs_modulus),
     ..THICKNESS_LIKE
 };
 
@@ -179,7 +199,7 @@ pub static POISSON_RATIO: ParamDef = ParamDef {
     column: Some("nu"),
     unit: "",
     doc: "Poisson's ratio, in (-1, 0.5)",
-    default: |s| Value::Float(s.membrane().map_or(Toggle::default().material, |m| m.material).poisson_ratio),
+    default: |s| Value::Float(s.sheet().map_or(Toggle::default().material, |m| m.material).poisson_ratio),
     check: poisson,
     ..THICKNESS_LIKE
 };
@@ -278,7 +298,22 @@ pub static GRAVITY: ParamDef = ParamDef {
     in_id: InId::IfNotDefault,
     default: |_| Value::Float(0.0),
     check: checks::finite,
-    applies: membranes,
+    applies: SceneKind::is_membrane,
+    ..THICKNESS_LIKE
+};
+
+/// Load factor λ of a mesh file's scene: its supports' displacements and its forces are
+/// multiplied by it.
+pub static LOAD_FACTOR: ParamDef = ParamDef {
+    table: "load",
+    key: "factor",
+    column: Some("load_factor"),
+    unit: "",
+    doc: "load factor of a mesh file's scene: [[support]] displace and [[force]] value are multiplied by it (a path gives its levels)",
+    in_id: InId::IfApplies,
+    default: |_| Value::Float(1.0),
+    check: checks::finite,
+    applies: |s| s == SceneKind::Mesh,
     ..THICKNESS_LIKE
 };
 
@@ -302,11 +337,15 @@ const THICKNESS_LIKE: ParamDef = ParamDef {
 };
 
 /// The scene-level parameters, in registry order (mesh, geometry, material, load).
-pub static PARAMS: &[&ParamDef] = &[&NX, &NY, &THICKNESS, &YOUNGS_MODULUS, &POISSON_RATIO, &DELTA, &APEX_LOAD, &PATH, &PRESTRAIN, &GRAVITY];
+pub static PARAMS: &[&ParamDef] = &[&NX, &NY, &THICKNESS, &YOUNGS_MODULUS, &POISSON_RATIO, &DELTA, &APEX_LOAD, &PATH, &PRESTRAIN, &GRAVITY, &LOAD_FACTOR];
 
-/// The parameter that carries the scene's load: δ (membranes) or P (toggle).
+/// The parameter that carries the scene's load: δ (membranes), P (toggle) or λ (mesh file).
 pub fn load_param(scene: SceneKind) -> &'static ParamDef {
-    if scene == SceneKind::Toggle { &APEX_LOAD } else { &DELTA }
+    match scene {
+        SceneKind::Toggle => &APEX_LOAD,
+        SceneKind::Mesh => &LOAD_FACTOR,
+        SceneKind::Shear | SceneKind::Tension => &DELTA,
+    }
 }
 
 /// The load factor parameter's value for the case: δ (mm) or P (N).

@@ -6,7 +6,7 @@ use crate::model::{Model, ModelError};
 use crate::output::parquet::{Cell, HistoryRecord, Record, SCHEMA_VERSION};
 use crate::param::{Kind, Value};
 use crate::post::tension_lines;
-use crate::post::wrinkles::{central_crests, count_and_wavelength, crest_angle, dominant_wavelength, energy_parts, prescribed_reaction, prominent_crests, element_stresses, section_profile, wrinkled_fraction, ElementStress, SectionLine};
+use crate::post::wrinkles::{central_crests, count_and_wavelength, crest_angle, dominant_wavelength, element_stresses, energy_parts, line_profile, prescribed_reaction, prominent_crests, section_profile, wrinkled_fraction, ElementStress, SectionLine};
 use crate::scene::membrane::{Loading, Membrane};
 use crate::scene::toggle::Toggle;
 use crate::scene::SceneKind;
@@ -287,6 +287,8 @@ struct Built {
 enum Probe {
     Toggle(crate::scene::toggle::ToggleModel),
     Membrane { nx: usize, ny: usize, lx: f64, ly: f64, line: SectionLine },
+    /// A mesh file: the section segment and the bounding box (min, max) in x, y.
+    Mesh { a: [f64; 2], b: [f64; 2], bounds: ([f64; 2], [f64; 2]) },
 }
 
 /// Sides (mm) and section line of a membrane scene (None for the toggle): the line
@@ -300,7 +302,19 @@ pub fn membrane_section(scene: SceneKind, section_at: Option<f64>) -> Option<(f6
     Some((m.lx, m.ly, line))
 }
 
-fn build(params: &crate::param::Params, section_at: Option<f64>) -> Result<(Built, f64), CaseError> {
+fn build(params: &crate::param::Params, section_at: Option<f64>, mesh_file: Option<&crate::scene::mesh_file::MeshScene>) -> Result<(Built, f64), CaseError> {
+    if let Some(m) = mesh_file {
+        let (model, start) = m.build(params)?;
+        let bounds = m.bounds();
+        let (a, b) = match params.levels(&super::config::SECTION) {
+            [x0, y0, x1, y1] => ([*x0, *y0], [*x1, *y1]),
+            _ => {
+                let y = 0.5 * (bounds.0[1] + bounds.1[1]);
+                ([bounds.0[0], y], [bounds.1[0], y])
+            }
+        };
+        return Ok((Built { model, start, probe: Probe::Mesh { a, b, bounds } }, 1.0));
+    }
     match Membrane::from_params(params) {
         None => {
             let t = Toggle::from_params(params).build()?;
@@ -375,7 +389,7 @@ pub fn run_case(case: &Case, section_at: Option<f64>) -> (CaseResult, Option<Cas
     let mut offset = 0u64;
     for (k, &level) in levels.iter().enumerate() {
         let params = crate::scene::at_level(&case.params, level);
-        let (built, load_factor) = match build(&params, section_at) {
+        let (built, load_factor) = match build(&params, section_at, case.mesh_file.as_deref()) {
             Ok(b) => b,
             Err(e) => return (CaseResult { metrics: if k == 0 { total } else { result.metrics }, ..result }, Some(e)),
         };
@@ -427,6 +441,32 @@ pub fn run_case(case: &Case, section_at: Option<f64>) -> (CaseResult, Option<Cas
     (result, None)
 }
 
+/// The out-of-plane metrics of a sheet from its current z and a section profile; the crest
+/// angle over the middle half of the box (min, max) in x and in y.
+fn wrinkle_metrics(model: &Model, state: &State, z: &[f64], profile: &[(f64, f64)], (lo, hi): ([f64; 2], [f64; 2]), row: &mut CaseMetrics) {
+    row.max_abs_w_mm = Some(z.iter().fold(0.0, |m: f64, w| m.max(w.abs())));
+    let (count, wavelength) = count_and_wavelength(profile);
+    row.wrinkle_count = Some(count as u64);
+    row.wavelength_mm = wavelength;
+    row.crest_count = Some(prominent_crests(profile, 0.05).len() as u64);
+    let central = central_crests(profile);
+    row.crest_count_central = Some(central.count as u64);
+    row.crest_spacing_central_mm = central.spacing;
+    row.central_amplitude_mm = central.amplitude;
+    row.dominant_wavelength_mm = dominant_wavelength(profile);
+    let (cx, cy, qx, qy) = (0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.25 * (hi[0] - lo[0]), 0.25 * (hi[1] - lo[1]));
+    row.crest_angle_deg = crest_angle(model, state, |c| (c[0] - cx).abs() <= qx && (c[1] - cy).abs() <= qy);
+}
+
+/// Energy parts, the moved edge's reaction along x and the wrinkled share of a sheet.
+fn sheet_metrics(model: &Model, state: &State, stresses: &[ElementStress], row: &mut CaseMetrics) {
+    let parts = energy_parts(model, state);
+    row.membrane_energy_mJ = Some(parts[0]);
+    row.bending_energy_mJ = Some(parts[1]);
+    row.edge_reaction_N = Some(prescribed_reaction(model, state, crate::model::dofs::UX));
+    row.wrinkled_fraction = Some(wrinkled_fraction(stresses));
+}
+
 /// Measure a solved state into `row`; returns the element stresses (empty when the state is
 /// not finite).
 fn measure(params: &crate::param::Params, model: &Model, state: &State, probe: &Probe, report: &SolveReport, row: &mut CaseMetrics) -> Vec<ElementStress> {
@@ -456,29 +496,23 @@ fn measure(params: &crate::param::Params, model: &Model, state: &State, probe: &
             // The tension field is flat: it has no w to measure (its estimates stand instead).
             if !crate::element::is_tension_field(params) {
                 let z: Vec<f64> = (0..model.mesh.n_nodes()).map(|n| state.position(model, n)[2]).collect();
-                row.max_abs_w_mm = Some(z.iter().fold(0.0, |m: f64, w| m.max(w.abs())));
-                let profile = section_profile(&z, *nx, *ny, *lx, *ly, *line);
-                let (count, wavelength) = count_and_wavelength(&profile);
-                row.wrinkle_count = Some(count as u64);
-                row.wavelength_mm = wavelength;
-                row.crest_count = Some(prominent_crests(&profile, 0.05).len() as u64);
-                let central = central_crests(&profile);
-                row.crest_count_central = Some(central.count as u64);
-                row.crest_spacing_central_mm = central.spacing;
-                row.central_amplitude_mm = central.amplitude;
-                row.dominant_wavelength_mm = dominant_wavelength(&profile);
-                // The central region: the middle half of the sheet in x and in y.
-                let (qx, qy) = (0.25 * lx, 0.25 * ly);
-                row.crest_angle_deg = crest_angle(model, state, |c| (c[0] - 2.0 * qx).abs() <= qx && (c[1] - 2.0 * qy).abs() <= qy);
+                wrinkle_metrics(model, state, &z, &section_profile(&z, *nx, *ny, *lx, *ly, *line), ([0.0, 0.0], [*lx, *ly]), row);
             }
-            let parts = energy_parts(model, state);
-            row.membrane_energy_mJ = Some(parts[0]);
-            row.bending_energy_mJ = Some(parts[1]);
-            row.edge_reaction_N = Some(prescribed_reaction(model, state, crate::model::dofs::UX));
-            row.wrinkled_fraction = Some(wrinkled_fraction(&stresses));
+            sheet_metrics(model, state, &stresses, row);
             in_plane_metrics(model, &stresses, (*nx, *ny, *lx, *ly), *line, row);
         }
-        Probe::Membrane { .. } => {}
+        Probe::Mesh { a, b, bounds } if finite => {
+            let z: Vec<f64> = (0..model.mesh.n_nodes()).map(|n| state.position(model, n)[2]).collect();
+            wrinkle_metrics(model, state, &z, &line_profile(model, &z, *a, *b), *bounds, row);
+            sheet_metrics(model, state, &stresses, row);
+            let side = (bounds.1[0] - bounds.0[0]).min(bounds.1[1] - bounds.0[1]);
+            if let Some(c) = tension_lines::centre(model, &stresses, [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])], side) {
+                row.wrinkle_angle_deg = Some(c.direction_deg);
+                row.wrinkle_tension_N_per_mm = Some(c.tension);
+                row.central_shear_N_per_mm = Some(c.stress[2] * model.section.thickness);
+            }
+        }
+        Probe::Membrane { .. } | Probe::Mesh { .. } => {}
     }
     stresses
 }

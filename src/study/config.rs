@@ -6,6 +6,7 @@
 use super::grid::{Axis, Grid};
 use super::StudyError;
 use crate::param::{self, checks, InId, Kind, ParamDef, Params, Scope, Value};
+use crate::scene::mesh_file::{Force, MeshScene, Support, DOF_NAMES};
 use crate::scene::SceneKind;
 use std::path::{Path, PathBuf};
 use toml::de::{DeTable, DeValue};
@@ -60,15 +61,36 @@ pub static SECTION_AT: ParamDef = ParamDef {
         })
     },
     check: section_check,
-    applies: SceneKind::is_membrane,
+    applies: |s| s.membrane().is_some(),
     ..FIELDS
 };
 
 /// Write `vtu/<case_id>.vtu` and `cases.pvd` (ParaView).
 pub static VTU: ParamDef = ParamDef { key: "vtu", doc: "write vtu/<case_id>.vtu and cases.pvd for ParaView", default: |_| Value::Bool(false), ..FIELDS };
 
+fn section_points(v: &Value, _: SceneKind) -> Result<(), String> {
+    match v {
+        Value::Levels([]) => Ok(()),
+        Value::Levels(p) if p.len() == 4 && p.iter().all(|x| x.is_finite()) && (p[0] != p[2] || p[1] != p[3]) => Ok(()),
+        Value::Levels(p) => Err(format!("expected [x0, y0, x1, y1] (mm), two distinct points, got {} numbers {p:?}", p.len())),
+        _ => Ok(()),
+    }
+}
+
+/// The section line of a mesh file's scene: from (x0, y0) to (x1, y1), mm.
+pub static SECTION: ParamDef = ParamDef {
+    key: "section",
+    kind: Kind::Levels,
+    unit: "mm",
+    doc: "section line of the wrinkle metrics on a mesh file: [x0, y0, x1, y1]; default: through the centre of the bounding box along x",
+    default: |_| Value::Levels(&[]),
+    check: section_points,
+    applies: |s| s == SceneKind::Mesh,
+    ..FIELDS
+};
+
 /// The `[output]` parameters, in registry order.
-pub static OUTPUT_PARAMS: &[&ParamDef] = &[&FIELDS, &HISTORY, &SECTION_AT, &VTU];
+pub static OUTPUT_PARAMS: &[&ParamDef] = &[&FIELDS, &HISTORY, &SECTION_AT, &VTU, &SECTION];
 
 /// What a study writes besides the summary.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -98,6 +120,8 @@ pub struct Study {
     pub output: OutputSettings,
     /// `[mesh] element_size` as given (mm), when the meshes came from it.
     pub element_size: Option<Vec<f64>>,
+    /// `scene = "mesh"`: the mesh file with the supports and forces, shared by every case.
+    pub mesh_file: Option<std::sync::Arc<MeshScene>>,
     /// The file it came from.
     pub path: PathBuf,
 }
@@ -202,6 +226,130 @@ impl Checker<'_> {
     }
 }
 
+impl Checker<'_> {
+    /// `[mesh] file`, `[[support]]` and `[[force]]` of a `scene = "mesh"` study: the file read
+    /// and checked, every group it names present.
+    fn mesh_scene(&self, doc: &DeTable) -> Result<MeshScene, StudyError> {
+        let table = |name: &str| doc.iter().find(|(k, _)| k.get_ref().as_ref() == name).map(|(_, v)| v);
+        let mesh = table("mesh").and_then(|m| match m.get_ref() {
+            DeValue::Table(t) => t.iter().find(|(k, _)| k.get_ref().as_ref() == "file").map(|(_, v)| v),
+            _ => None,
+        });
+        let Some(file_value) = mesh else {
+            return Err(self.err("mesh.file", 0..0, "scene 'mesh' needs [mesh] file = \"….msh\" (a gmsh MSH 4.1 file, relative to the study file)"));
+        };
+        let DeValue::String(name) = file_value.get_ref() else {
+            return Err(self.err("mesh.file", file_value.span(), format!("expected a file name, found {}", article(file_value.get_ref().type_str()))));
+        };
+        let file = self.path.parent().unwrap_or(Path::new(".")).join(name.as_ref());
+        let bytes = std::fs::read(&file).map_err(|e| self.err("mesh.file", file_value.span(), format!("{}: {e}", file.display())))?;
+        let mesh = crate::model::gmsh::read(&bytes).map_err(|e| self.err("mesh.file", file_value.span(), format!("{}: {e}", file.display())))?;
+        let known = |span: std::ops::Range<usize>, key: &str, group: &str| -> Result<(), StudyError> {
+            if mesh.groups.contains_key(group) {
+                return Ok(());
+            }
+            let names: Vec<&str> = mesh.groups.keys().map(String::as_str).collect();
+            Err(self.err(key, span, format!("{} has no physical group '{group}' (it has: {})", file.display(), if names.is_empty() { "none".to_string() } else { names.join(", ") })))
+        };
+        let entries = |name: &str| -> Result<Vec<&Spanned<DeValue>>, StudyError> {
+            match table(name) {
+                None => Ok(Vec::new()),
+                Some(v) => match v.get_ref() {
+                    DeValue::Array(items) if items.iter().all(|t| matches!(t.get_ref(), DeValue::Table(_))) => Ok(items.iter().collect()),
+                    _ => Err(self.err(name, v.span(), format!("expected [[{name}]] tables"))),
+                },
+            }
+        };
+        let number = |key: &str, v: &Spanned<DeValue>| -> Result<f64, StudyError> {
+            let x = match v.get_ref() {
+                DeValue::Float(f) => f.as_str().replace('_', "").parse::<f64>().ok(),
+                DeValue::Integer(i) => i64::from_str_radix(i.as_str(), i.radix()).ok().map(|n| n as f64),
+                other => return Err(self.err(key, v.span(), format!("expected a number, found {}", article(other.type_str())))),
+            };
+            x.filter(|x| x.is_finite()).ok_or_else(|| self.err(key, v.span(), "must be a finite number"))
+        };
+        // Errors about the supports as a whole point at the first [[support]].
+        let support_span = doc.iter().find(|(k, _)| k.get_ref().as_ref() == "support").map_or(0..0, |(k, _)| k.span());
+        let mut supports = Vec::new();
+        for (i, t) in entries("support")?.into_iter().enumerate() {
+            let DeValue::Table(t) = t.get_ref() else { unreachable!("checked above") };
+            let key = |k: &str| format!("support[{}].{k}", i + 1);
+            let (mut group, mut fix, mut displace) = (None, [false; 5], [None; 3]);
+            for (k, v) in t.iter() {
+                match k.get_ref().as_ref() {
+                    "group" => match v.get_ref() {
+                        DeValue::String(g) => {
+                            known(v.span(), &key("group"), g)?;
+                            group = Some(g.to_string());
+                        }
+                        other => return Err(self.err(&key("group"), v.span(), format!("expected a group name, found {}", article(other.type_str())))),
+                    },
+                    "fix" => {
+                        let names: Vec<&Spanned<DeValue>> = match v.get_ref() {
+                            DeValue::Array(items) => items.iter().collect(),
+                            _ => vec![v],
+                        };
+                        for n in names {
+                            let DeValue::String(n_str) = n.get_ref() else {
+                                return Err(self.err(&key("fix"), n.span(), "expected \"all\" or a list of: u_x, u_y, u_z, rotations, rot_1, rot_2"));
+                            };
+                            match n_str.as_ref() {
+                                "all" => fix = [true; 5],
+                                "rotations" => (fix[3], fix[4]) = (true, true),
+                                other => match DOF_NAMES.iter().position(|d| *d == other) {
+                                    Some(j) => fix[j] = true,
+                                    None => return Err(self.err(&key("fix"), n.span(), format!("unknown DOF '{other}' (expected all, u_x, u_y, u_z, rotations, rot_1, rot_2)"))),
+                                },
+                            }
+                        }
+                    }
+                    "displace" => {
+                        let DeValue::Table(d) = v.get_ref() else {
+                            return Err(self.err(&key("displace"), v.span(), "expected a table such as { u_x = 3.0 } (mm)"));
+                        };
+                        for (dk, dv) in d.iter() {
+                            let j = DOF_NAMES[..3].iter().position(|n| *n == dk.get_ref().as_ref()).ok_or_else(|| self.err(&key("displace"), dk.span(), format!("unknown translation '{}' (expected u_x, u_y, u_z; rotations can only be fixed)", dk.get_ref())))?;
+                            displace[j] = Some(number(&key("displace"), dv)?);
+                        }
+                    }
+                    other => return Err(self.err(&key(other), k.span(), format!("unknown key '{other}' in [[support]] (expected group, fix, displace)"))),
+                }
+            }
+            let group = group.ok_or_else(|| self.err(&key("group"), 0..0, "a [[support]] needs a group"))?;
+            if !fix.iter().any(|f| *f) && displace.iter().all(Option::is_none) {
+                return Err(self.err(&key("fix"), 0..0, format!("support '{group}' holds nothing: give fix and/or displace")));
+            }
+            supports.push(Support { group, fix, displace });
+        }
+        if supports.is_empty() {
+            return Err(self.err("support", support_span, "scene 'mesh' needs at least one [[support]] (a free sheet has rigid-body motions)"));
+        }
+        let mut forces = Vec::new();
+        for (i, t) in entries("force")?.into_iter().enumerate() {
+            let DeValue::Table(t) = t.get_ref() else { unreachable!("checked above") };
+            let key = |k: &str| format!("force[{}].{k}", i + 1);
+            let (mut group, mut value) = (None, None);
+            for (k, v) in t.iter() {
+                match (k.get_ref().as_ref(), v.get_ref()) {
+                    ("group", DeValue::String(g)) => {
+                        known(v.span(), &key("group"), g)?;
+                        group = Some(g.to_string());
+                    }
+                    ("value", DeValue::Array(items)) if items.len() == 3 => value = Some([number(&key("value"), &items[0])?, number(&key("value"), &items[1])?, number(&key("value"), &items[2])?]),
+                    ("group" | "value", _) => return Err(self.err(&key(k.get_ref()), v.span(), "expected group = \"name\" and value = [f_x, f_y, f_z] (N)")),
+                    (other, _) => return Err(self.err(&key(other), k.span(), format!("unknown key '{other}' in [[force]] (expected group, value)"))),
+                }
+            }
+            let group = group.ok_or_else(|| self.err(&key("group"), 0..0, "a [[force]] needs a group"))?;
+            let value = value.ok_or_else(|| self.err(&key("value"), 0..0, "a [[force]] needs value = [f_x, f_y, f_z] (N)"))?;
+            forces.push(Force { group, value });
+        }
+        let scene = MeshScene { hash: super::grid::fnv1a_bytes(&bytes), file, mesh, supports, forces };
+        scene.check().map_err(|e| self.err("support", support_span, format!("{}: {e}", scene.file.display())))?;
+        Ok(scene)
+    }
+}
+
 /// "a string", "an integer", … for a TOML type name.
 fn article(type_str: &str) -> String {
     if type_str.starts_with(['a', 'e', 'i', 'o', 'u']) { format!("an {type_str}") } else { format!("a {type_str}") }
@@ -268,6 +416,12 @@ impl Study {
             if matches!(table, "name" | "scene") {
                 continue;
             }
+            if matches!(table, "support" | "force") {
+                if scene != SceneKind::Mesh {
+                    return Err(c.err(table, k.span(), format!("[[{table}]] applies to scene 'mesh' only")));
+                }
+                continue;
+            }
             if !registry.iter().any(|d| d.table == table) {
                 return Err(c.err(table, k.span(), format!("unknown key '{table}' (expected name, scene or a table: mesh, geometry, material, load, imperfection, solver, output)")));
             }
@@ -277,6 +431,12 @@ impl Study {
             for (key, value) in entries.iter() {
                 let key_name = key.get_ref().as_ref();
                 let dotted = format!("{table}.{key_name}");
+                if table == "mesh" && key_name == "file" {
+                    if scene != SceneKind::Mesh {
+                        return Err(c.err(&dotted, value.span(), "applies to scene 'mesh' only"));
+                    }
+                    continue;
+                }
                 if table == "mesh" && key_name == "element_size" {
                     let sizes = c.values(&ELEMENT_SIZE, value)?;
                     for x in &sizes {
@@ -349,20 +509,21 @@ impl Study {
         grid.count().ok_or_else(|| c.err("grid", 0..0, format!("the grid has more than the {MAX_CASES} cases a study may have")))?;
         // A non-default value that no case can use (e.g. a line search without the hybrid)
         // would silently vanish from the grid: an error instead.
-        let cases = grid.expand(&base);
+        let cases = grid.expand(&base, None);
         for (def, values, span) in &given {
             let default = base.value(def);
             if values.iter().any(|v| *v != default) && def.scope == Scope::Case && !cases.iter().any(|k| k.params.value(def) != default) {
                 return Err(c.err(&def.dotted(), span.clone(), format!("no case of this study can use it, so no case is left ({})", def.doc)));
             }
         }
-        let output = OutputSettings { fields: base.bool(&FIELDS), history: base.bool(&HISTORY), section_at: scene.is_membrane().then(|| base.f64(&SECTION_AT)), vtu: base.bool(&VTU) };
-        Ok(Study { name, scene, grid, base, output, element_size: sizes_given, path: path.to_path_buf() })
+        let mesh_file = if scene == SceneKind::Mesh { Some(std::sync::Arc::new(c.mesh_scene(doc)?)) } else { None };
+        let output = OutputSettings { fields: base.bool(&FIELDS), history: base.bool(&HISTORY), section_at: scene.membrane().is_some().then(|| base.f64(&SECTION_AT)), vtu: base.bool(&VTU) };
+        Ok(Study { name, scene, grid, base, output, element_size: sizes_given, mesh_file, path: path.to_path_buf() })
     }
 
     /// The cases of the study, in grid order.
     pub fn cases(&self) -> Vec<super::Case> {
-        self.grid.expand(&self.base)
+        self.grid.expand(&self.base, self.mesh_file.as_ref())
     }
 
     /// The study with every default filled in, as TOML (written to `study.toml`); it parses
@@ -386,6 +547,8 @@ impl Study {
         };
         for def in param::registry().into_iter().filter(|d| (d.applies)(self.scene)) {
             let value = match def.scope {
+                // An empty sequence is the key left out (a written `[]` is refused).
+                Scope::Study if self.base.value(def) == Value::Levels(&[]) => continue,
                 Scope::Study => to_toml(&self.base.value(def)),
                 Scope::Case => {
                     if def.axis == Some("mesh") && self.element_size.is_some() {
@@ -404,6 +567,36 @@ impl Study {
         }
         if let Some(sizes) = &self.element_size {
             put("mesh", "element_size", toml::Value::Array(sizes.iter().map(|h| toml::Value::Float(*h)).collect()));
+        }
+        if let Some(m) = &self.mesh_file {
+            // The file by its absolute path, so that the resolved study reads it from anywhere.
+            let file = std::fs::canonicalize(&m.file).unwrap_or_else(|_| m.file.clone());
+            put("mesh", "file", toml::Value::String(file.display().to_string()));
+            let supports = m.supports.iter().map(|s| {
+                let mut t = toml::Table::new();
+                t.insert("group".into(), toml::Value::String(s.group.clone()));
+                t.insert("fix".into(), toml::Value::Array(DOF_NAMES.iter().zip(s.fix).filter(|(_, f)| *f).map(|(n, _)| toml::Value::String(n.to_string())).collect()));
+                let mut d = toml::Table::new();
+                for (n, v) in DOF_NAMES.iter().zip(s.displace) {
+                    if let Some(v) = v {
+                        d.insert(n.to_string(), toml::Value::Float(v));
+                    }
+                }
+                if !d.is_empty() {
+                    t.insert("displace".into(), toml::Value::Table(d));
+                }
+                toml::Value::Table(t)
+            });
+            doc.insert("support".into(), toml::Value::Array(supports.collect()));
+            if !m.forces.is_empty() {
+                let forces = m.forces.iter().map(|f| {
+                    let mut t = toml::Table::new();
+                    t.insert("group".into(), toml::Value::String(f.group.clone()));
+                    t.insert("value".into(), toml::Value::Array(f.value.iter().map(|v| toml::Value::Float(*v)).collect()));
+                    toml::Value::Table(t)
+                });
+                doc.insert("force".into(), toml::Value::Array(forces.collect()));
+            }
         }
         let body = toml::to_string(&doc).unwrap_or_default();
         format!("# Resolved from {} by wrinkle {}; units mm, N, MPa, s.\n{body}", self.path.display().to_string().replace(['\n', '\r'], " "), env!("CARGO_PKG_VERSION"))

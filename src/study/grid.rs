@@ -57,6 +57,8 @@ pub struct Case {
     pub params: Params,
     /// Solver settings derived from `params` (the runner adds the thread count).
     pub solver: SolverSettings,
+    /// `scene = "mesh"`: the mesh file with its supports and forces.
+    pub mesh_file: Option<std::sync::Arc<crate::scene::mesh_file::MeshScene>>,
 }
 
 impl Case {
@@ -66,9 +68,16 @@ impl Case {
         std::iter::once(self.solver.method.name()).chain(self.params.labels()).collect::<Vec<_>>().join(" + ")
     }
 
-    /// `key=value` pairs in canonical order: the scene, then the parameters that enter the id.
+    /// `key=value` pairs in canonical order: the scene, for a mesh file the hashes of its
+    /// content and of the supports and forces, then the parameters that enter the id.
     pub fn parameters(&self) -> Vec<(&'static str, String)> {
-        std::iter::once(("scene", self.scene.name().to_string())).chain(self.params.id_parameters()).collect()
+        let mut out = vec![("scene", self.scene.name().to_string())];
+        if let Some(m) = &self.mesh_file {
+            out.push(("mesh_hash", format!("{:016x}", m.hash)));
+            out.push(("boundary_hash", format!("{:016x}", fnv1a(&m.boundary_text()))));
+        }
+        out.extend(self.params.id_parameters());
+        out
     }
 
     /// δ (mm) or P (N).
@@ -84,8 +93,13 @@ impl Case {
 
 /// FNV-1a, 64 bit: a fixed, portable hash (std's hasher may change between releases).
 pub fn fnv1a(text: &str) -> u64 {
+    fnv1a_bytes(text.as_bytes())
+}
+
+/// FNV-1a of bytes (a mesh file's content).
+pub fn fnv1a_bytes(bytes: &[u8]) -> u64 {
     let mut h: u64 = 0xcbf29ce484222325;
-    for b in text.bytes() {
+    for &b in bytes {
         h ^= b as u64;
         h = h.wrapping_mul(0x100000001b3);
     }
@@ -109,7 +123,7 @@ impl Grid {
     }
 
     /// Expand into cases in a stable order; `base` holds the study-wide values.
-    pub fn expand(&self, base: &Params) -> Vec<Case> {
+    pub fn expand(&self, base: &Params, mesh_file: Option<&std::sync::Arc<crate::scene::mesh_file::MeshScene>>) -> Vec<Case> {
         let total = self.count().unwrap_or(0);
         let mut cases = Vec::new();
         let mut digits = vec![0usize; self.axes.len()];
@@ -131,7 +145,7 @@ impl Grid {
             }
             crate::scene::settle_path(&mut params);
             let solver = SolverSettings::from_params(&params);
-            let mut case = Case { id: String::new(), index, scene: self.scene, params, solver };
+            let mut case = Case { id: String::new(), index, scene: self.scene, params, solver, mesh_file: mesh_file.cloned() };
             let canonical: Vec<String> = case.parameters().iter().map(|(k, v)| format!("{k}={v}")).collect();
             case.id = format!("{}-{:012x}", case.solver.method.name(), fnv1a(&canonical.join(";")) >> 16);
             cases.push(case);

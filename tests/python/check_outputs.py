@@ -69,7 +69,8 @@ def main(out: str, expected_cases: int) -> None:
             stacked += ds.sizes["case"]
             assert "seed" in ds.coords and "case_id" in ds.coords
             assert ds["u_z"].dims == ("case", "node") and ds["sigma_1"].dims == ("case", "element")
-            key = "load_N" if ds["load_N"].notnull().any() else "delta_mm"
+            # The scene's load: P (toggle), delta (built-in sheets) or the load factor (mesh files).
+            key = next(k for k in ("load_N", "delta_mm", "load_factor") if ds[k].notnull().any())
             mean = ds[["u_z", "strain_energy_mJ"]].groupby(key).mean("case")
             assert mean.sizes[key] == len(set(ds[key].values.tolist()))
             ids = [v.decode() if isinstance(v, bytes) else str(v) for v in ds["case_id"].values]
@@ -92,6 +93,15 @@ def main(out: str, expected_cases: int) -> None:
                 assert len(u) == 3 * ds.sizes["node"] and abs(u[2] - float(ds["u_z"][0])) < 1e-12
             types = piece.find("Cells/DataArray[@Name='types']").text.split()
             assert set(types) == {"9"} and len(types) == int(piece.get("NumberOfCells"))
+            # A real VTK reader (meshio) opens it; its point data is the NetCDF field.
+            import meshio
+            import numpy as np
+            m = meshio.read(v)
+            with xr.open_dataset(os.path.join(out, "fields", os.path.basename(v)[:-4] + ".nc")) as ds:
+                u = np.stack([ds["u_x"].values, ds["u_y"].values, ds["u_z"].values], axis=1)
+                assert np.array_equal(m.point_data["u"], u), "vtu u against the NetCDF u"
+                assert np.array_equal(m.cells_dict["quad"], ds["connectivity"].values)
+                assert np.array_equal(np.ravel(m.cell_data_dict["sigma_1"]["quad"]), ds["sigma_1"].values, equal_nan=True)
     tf = summary.filter(pl.col("element") == "membrane_tf") if "element" in summary.columns else summary.clear()
     if tf.height:
         # The tension field: in-plane columns and estimates present, no measured wrinkles.
@@ -112,7 +122,7 @@ def check_path(out: str, summary: pl.DataFrame) -> None:
     fields/<case_id>.path.nc (dimension `level`, the load as a coordinate), the last record
     equal to fields/<case_id>.nc and the last row's metrics to the summary row."""
     path = pl.read_parquet(os.path.join(out, "path.parquet"))
-    key = "load_N" if "load_N" in path.columns else "delta_mm"
+    key = next(k for k in ("load_N", "delta_mm", "load_factor") if k in path.columns)
     for case_id, rows in path.group_by("case_id"):
         case_id = case_id[0]
         rows = rows.sort("level")

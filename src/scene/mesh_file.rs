@@ -1,0 +1,259 @@
+//! The user's own membrane (issue 12): `scene = "mesh"`, a gmsh MSH 4.1 file (`model::gmsh`)
+//! whose physical groups the study's `[[support]]` and `[[force]]` tables name.
+//!
+//! - Supports hold DOFs of a group's nodes at zero (`fix`) or at a displacement (`displace`,
+//!   mm, times the load factor λ). Two supports that hold one DOF at different values are
+//!   refused, naming the node.
+//! - Forces (N, times λ) are split evenly over a group's nodes.
+//! - The imperfection is drawn per node whose u_z is free, in the file's node order, exactly as
+//!   the built-in scenes draw it in theirs: a file with the built-in node order reproduces them.
+//! - The start state is the prescribed displacement extended over the free nodes as a
+//!   harmonic field of the mesh graph (each free node the mean of its neighbours): the linear
+//!   field δ·y/ly of the built-in sheared sheet on its structured mesh, and a smooth start
+//!   without the shock of one moved row of nodes on any other mesh.
+
+use super::imperfection::{Imperfection, ImperfectionMode};
+use crate::model::dofs::{UX, UY, UZ};
+use crate::model::gmsh::GmshMesh;
+use crate::model::section::{Material, ShellSection};
+use crate::model::state::State;
+use crate::model::{Model, ModelBuilder, ModelError};
+use crate::param::Params;
+use crate::vec3::V3;
+use std::path::PathBuf;
+
+/// The DOF names a `[[support]]` may list in `fix` (and `displace` for the translations).
+pub const DOF_NAMES: [&str; 5] = ["u_x", "u_y", "u_z", "rot_1", "rot_2"];
+
+/// One `[[support]]` table.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Support {
+    /// The physical group.
+    pub group: String,
+    /// DOFs held (u_x, u_y, u_z, the two rotations).
+    pub fix: [bool; 5],
+    /// Prescribed translations at λ = 1, mm (held DOFs without one stay at zero).
+    pub displace: [Option<f64>; 3],
+}
+
+/// One `[[force]]` table.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Force {
+    /// The physical group.
+    pub group: String,
+    /// Total force at λ = 1, N, split evenly over the group's nodes.
+    pub value: V3,
+}
+
+/// A mesh file with the study's boundary conditions, read and checked once per study.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MeshScene {
+    /// The file, as resolved from the study file's folder.
+    pub file: PathBuf,
+    /// FNV-1a hash of the file's bytes (enters the case id).
+    pub hash: u64,
+    /// The mesh.
+    pub mesh: GmshMesh,
+    /// Supports, in the study's order.
+    pub supports: Vec<Support>,
+    /// Forces, in the study's order.
+    pub forces: Vec<Force>,
+}
+
+impl MeshScene {
+    /// Canonical text of the supports and forces (its hash enters the case id).
+    pub fn boundary_text(&self) -> String {
+        let mut s = String::new();
+        for p in &self.supports {
+            let fix: Vec<&str> = DOF_NAMES.iter().zip(p.fix).filter(|(_, f)| *f).map(|(n, _)| *n).collect();
+            let disp: Vec<String> = DOF_NAMES.iter().zip(p.displace).filter_map(|(n, d)| d.map(|d| format!("{n}={d:?}"))).collect();
+            s.push_str(&format!("support:{}:{}:{};", p.group, fix.join(","), disp.join(",")));
+        }
+        for f in &self.forces {
+            s.push_str(&format!("force:{}:{:?},{:?},{:?};", f.group, f.value[0], f.value[1], f.value[2]));
+        }
+        s
+    }
+
+    /// The nodes of a group (checked to exist when the study was read).
+    fn group(&self, name: &str) -> &[usize] {
+        self.mesh.groups.get(name).map_or(&[], |v| v.as_slice())
+    }
+
+    /// Bounding box of the reference nodes in x and y: (min, max), mm.
+    pub fn bounds(&self) -> ([f64; 2], [f64; 2]) {
+        let mut lo = [f64::INFINITY; 2];
+        let mut hi = [f64::NEG_INFINITY; 2];
+        for x in &self.mesh.nodes {
+            for k in 0..2 {
+                lo[k] = lo[k].min(x[k]);
+                hi[k] = hi[k].max(x[k]);
+            }
+        }
+        (lo, hi)
+    }
+
+    /// What holds each DOF of each node at load factor λ: (value, mm or rad, and the support
+    /// that set it); None where free. Two supports holding one DOF at different values are an
+    /// error naming the node.
+    fn held(&self, lambda: f64) -> Result<Vec<[Option<(f64, usize)>; 5]>, String> {
+        let mut held: Vec<[Option<(f64, usize)>; 5]> = vec![[None; 5]; self.mesh.nodes.len()];
+        for (i, s) in self.supports.iter().enumerate() {
+            for &node in self.group(&s.group) {
+                for k in 0..5 {
+                    let value = match s.displace.get(k).copied().flatten() {
+                        Some(d) => lambda * d,
+                        None if s.fix[k] => 0.0,
+                        None => continue,
+                    };
+                    if let Some((v, j)) = held[node][k] {
+                        if v != value {
+                            return Err(format!(
+                                "node {} is in the groups of support {} ('{}') and support {} ('{}'), which hold {} at {v} and {value}",
+                                self.mesh.node_tags[node], j + 1, self.supports[j].group, i + 1, s.group, DOF_NAMES[k]
+                            ));
+                        }
+                    }
+                    held[node][k] = Some((value, i));
+                }
+            }
+        }
+        Ok(held)
+    }
+
+    /// Check the supports before anything is solved: no contradiction, some DOF left free.
+    pub fn check(&self) -> Result<(), String> {
+        let held = self.held(1.0)?;
+        if held.iter().all(|h| h.iter().all(Option::is_some)) {
+            return Err("the supports hold every DOF of every node: nothing to solve".into());
+        }
+        Ok(())
+    }
+
+    /// The model at load factor λ = 1 with the case's λ applied to the supports' displacements
+    /// and the forces, and its start state.
+    pub fn build(&self, p: &Params) -> Result<(Model, State), ModelError> {
+        let lambda = p.f64(&super::LOAD_FACTOR);
+        let thickness = p.f64(&super::THICKNESS);
+        let gravity = p.f64(&super::GRAVITY);
+        let material = Material { youngs_modulus: p.f64(&super::YOUNGS_MODULUS), poisson_ratio: p.f64(&super::POISSON_RATIO), ..super::membrane::KAPTON };
+        let imperfection = Imperfection::from_params(p);
+        let n = self.mesh.nodes.len();
+        let held = self.held(lambda).map_err(ModelError::InvalidBoundary)?;
+        let free: Vec<bool> = held.iter().map(|h| h[UZ].is_none()).collect();
+        let offsets = imperfection.offsets(&free, thickness);
+        let nodes: Vec<V3> = match imperfection.mode {
+            ImperfectionMode::Geometry => self.mesh.nodes.iter().zip(&offsets).map(|(x, w)| [x[0], x[1], x[2] + w]).collect(),
+            ImperfectionMode::Displacement => self.mesh.nodes.clone(),
+        };
+        let mesh = crate::model::mesh::Mesh::new(nodes, self.mesh.quads.clone())?;
+        let mut section = ShellSection::new(material, thickness)?;
+        section.element = crate::element::ElementConstants::from_params(p);
+        let mut b = ModelBuilder::new(mesh, section);
+        b.formulation(crate::element::Formulation::from_params(p));
+        for (node, h) in held.iter().enumerate() {
+            for (k, slot) in h.iter().enumerate() {
+                match slot {
+                    Some((v, _)) if *v != 0.0 => b.prescribe(node, k, *v)?,
+                    Some(_) => b.fix(node, &[k])?,
+                    None => continue,
+                };
+            }
+        }
+        for f in &self.forces {
+            let nodes = self.group(&f.group);
+            let share = lambda / nodes.len().max(1) as f64;
+            for &node in nodes {
+                b.force(node, f.value.map(|c| share * c))?;
+            }
+        }
+        if gravity != 0.0 {
+            // Dead weight per unit reference area, ρ t g along −z (as the built-in sheets).
+            b.surface_load([0.0, 0.0, -material.density * thickness * gravity])?;
+        }
+        let model = b.build()?;
+        if model.dofs.n_free() == 0 {
+            return Err(ModelError::InvalidBoundary(format!("{}: the supports hold every DOF: nothing to solve", self.file.display())));
+        }
+        let mut state = State::reference(&model);
+        state.apply_prescribed(&model, 1.0);
+        harmonic_start(&model, &self.mesh.quads, &mut state);
+        if imperfection.mode == ImperfectionMode::Displacement {
+            for node in 0..n {
+                if model.dofs.equation(node, UZ).is_some() {
+                    state.displacement[node][UZ] = offsets[node];
+                }
+            }
+        }
+        Ok((model, state))
+    }
+}
+
+/// Extend the prescribed translations over the free ones as a discrete harmonic field of the
+/// mesh graph (conjugate gradients on its Laplacian, to round-off), component by component;
+/// a component with nothing prescribed stays zero.
+fn harmonic_start(model: &Model, quads: &[[usize; 4]], state: &mut State) {
+    let n = model.mesh.n_nodes();
+    let mut neighbours: Vec<Vec<usize>> = vec![Vec::new(); n];
+    for q in quads {
+        for c in 0..4 {
+            let (a, b) = (q[c], q[(c + 1) % 4]);
+            if !neighbours[a].contains(&b) {
+                neighbours[a].push(b);
+                neighbours[b].push(a);
+            }
+        }
+    }
+    for k in [UX, UY, UZ] {
+        if !(0..n).any(|i| state.displacement[i][k] != 0.0 && model.dofs.equation(i, k).is_none()) {
+            continue;
+        }
+        let free: Vec<bool> = (0..n).map(|i| model.dofs.equation(i, k).is_some()).collect();
+        // L x = b on the free nodes: deg(i) x_i − Σ_free x_j = Σ_held u_j.
+        let apply = |x: &[f64], out: &mut [f64]| {
+            for i in 0..n {
+                out[i] = if free[i] { neighbours[i].len() as f64 * x[i] - neighbours[i].iter().filter(|&&j| free[j]).map(|&j| x[j]).sum::<f64>() } else { 0.0 };
+            }
+        };
+        let rhs: Vec<f64> = (0..n).map(|i| if free[i] { neighbours[i].iter().filter(|&&j| !free[j]).map(|&j| state.displacement[j][k]).sum() } else { 0.0 }).collect();
+        let x = conjugate_gradients(apply, &rhs, 1e-15, 20 * n + 100);
+        for i in 0..n {
+            if free[i] {
+                state.displacement[i][k] = x[i];
+            }
+        }
+    }
+}
+
+/// Conjugate gradients for a symmetric positive (semi-)definite operator, from zero, to
+/// ‖r‖ ≤ tol ‖b‖ or `max_iter` iterations.
+fn conjugate_gradients(apply: impl Fn(&[f64], &mut [f64]), b: &[f64], tol: f64, max_iter: usize) -> Vec<f64> {
+    let dot = |a: &[f64], c: &[f64]| a.iter().zip(c).map(|(x, y)| x * y).sum::<f64>();
+    let mut x = vec![0.0; b.len()];
+    let mut r = b.to_vec();
+    let mut p = r.clone();
+    let mut ap = vec![0.0; b.len()];
+    let (mut rr, stop) = (dot(&r, &r), tol * tol * dot(b, b));
+    for _ in 0..max_iter {
+        if rr <= stop || rr == 0.0 {
+            break;
+        }
+        apply(&p, &mut ap);
+        let pap = dot(&p, &ap);
+        if pap <= 0.0 {
+            break;
+        }
+        let alpha = rr / pap;
+        for i in 0..x.len() {
+            x[i] += alpha * p[i];
+            r[i] -= alpha * ap[i];
+        }
+        let next = dot(&r, &r);
+        let beta = next / rr;
+        rr = next;
+        for i in 0..p.len() {
+            p[i] = r[i] + beta * p[i];
+        }
+    }
+    x
+}
