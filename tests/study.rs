@@ -353,15 +353,17 @@ fn a_mesh_file_in_the_built_in_order_reproduces_the_sheared_sheet() {
     let st = study::run(&Study::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/mesh-shear-structured.toml")).unwrap(), &opts(&out, 1)).unwrap();
     assert_eq!(st.ran, 1);
     assert_eq!(Study::load(&out.join("study.toml")).unwrap().cases()[0].id, from_file.id);
-    let (a, ea) = wrinkle::study::case::run_case(&from_file, None);
     let (b, eb) = wrinkle::study::case::run_case(&built_in, None);
-    assert!(ea.is_none() && eb.is_none());
-    let (ma, mb) = (&a.metrics, &b.metrics);
-    let (wa, wb) = (ma.strain_energy_mJ.unwrap(), mb.strain_energy_mJ.unwrap());
-    println!("mesh file {wa} mJ, {:?} crests; scene shear {wb} mJ, {:?} crests", ma.crest_count, mb.crest_count);
+    assert!(eb.is_none());
+    let mb = &b.metrics;
+    let summary = wrinkle::output::parquet::read(&out.join("summary.parquet")).unwrap();
+    let f = |c: &str| summary.column(c).unwrap().f64().unwrap().get(0);
+    let u = |c: &str| summary.column(c).unwrap().u64().unwrap().get(0);
+    let (wa, wb) = (f("strain_energy_mJ").unwrap(), mb.strain_energy_mJ.unwrap());
+    println!("mesh file {wa} mJ, {:?} crests; scene shear {wb} mJ, {:?} crests", u("crest_count"), mb.crest_count);
     assert!((wa - wb).abs() <= 1e-9 * wb, "{wa} against {wb} mJ");
-    assert!(ma.converged && ma.crest_count.unwrap() > 5);
-    assert_eq!((ma.crest_count, ma.crest_count_central, ma.wrinkle_count, ma.negative_pivots), (mb.crest_count, mb.crest_count_central, mb.wrinkle_count, mb.negative_pivots));
+    assert!(summary.column("converged").unwrap().bool().unwrap().get(0) == Some(true) && u("crest_count").unwrap() > 5);
+    assert_eq!((u("crest_count"), u("crest_count_central"), u("wrinkle_count"), u("negative_pivots")), (mb.crest_count, mb.crest_count_central, mb.wrinkle_count, mb.negative_pivots));
     assert_eq!(from_file.mesh_file.as_ref().unwrap().mesh.nodes.len(), 39 * 14);
     // The binary twin of the file reads to the same mesh (its hash differs: other bytes).
     let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/mesh-shear-structured.toml")).unwrap();
@@ -379,8 +381,7 @@ fn a_mesh_file_in_the_built_in_order_reproduces_the_sheared_sheet() {
 fn bad_mesh_inputs_are_refused_with_the_file_and_what_is_wrong() {
     let dir = tmp("bad-mesh");
     std::fs::create_dir_all(&dir).unwrap();
-    // Two quadrilaterals, a named line "left" and the surface "sheet".
-    let msh = "$MeshFormat\n4.1 0 8\n$EndMeshFormat\n$PhysicalNames\n2\n1 1 \"left\"\n2 2 \"sheet\"\n$EndPhysicalNames\n$Entities\n0 1 1 0\n5 0 0 0 0 1 0 1 1 0\n9 0 0 0 2 1 0 1 2 0\n$EndEntities\n$Nodes\n1 6 1 6\n2 9 0 6\n1\n2\n3\n4\n5\n6\n0 0 0\n1 0 0\n2 0 0\n0 1 0\n1 1 0\n2 1 0\n$EndNodes\n$Elements\n2 3 1 3\n1 5 1 1\n1 1 4\n2 9 3 2\n2 1 2 5 4\n3 2 3 6 5\n$EndElements\n";
+    let msh = STRIP_MSH;
     std::fs::write(dir.join("ok.msh"), msh).unwrap();
     std::fs::write(dir.join("tri.msh"), msh.replace("2 9 3 2\n2 1 2 5 4\n3 2 3 6 5", "2 9 2 2\n2 1 2 5\n3 2 3 6")).unwrap();
     std::fs::write(dir.join("cut.msh"), &msh[..msh.len() - 40]).unwrap();
@@ -389,7 +390,7 @@ fn bad_mesh_inputs_are_refused_with_the_file_and_what_is_wrong() {
     let study = |file: &str, tail: &str| format!("name = \"m\"\nscene = \"mesh\"\n[mesh]\nfile = \"{file}\"\n{tail}");
     let support = "[[support]]\ngroup = \"left\"\nfix = \"all\"\n";
     let cases: &[(String, &[&str])] = &[
-        (study("ok.msh", "[[support]]\ngroup = \"right\"\nfix = \"all\"\n"), &["b.toml:6", "support[1].group", "no physical group 'right'", "left, sheet"]),
+        (study("ok.msh", "[[support]]\ngroup = \"middle\"\nfix = \"all\"\n"), &["b.toml:6", "support[1].group", "no physical group 'middle'", "left, right, sheet"]),
         (study("tri.msh", support), &["b.toml:4", "mesh.file", "tri.msh", "triangles"]),
         (study("cut.msh", support), &["b.toml:4", "cut.msh"]),
         (study("old.msh", support), &["b.toml:4", "only 4.1"]),
@@ -420,9 +421,64 @@ fn bad_mesh_inputs_are_refused_with_the_file_and_what_is_wrong() {
     let stderr = String::from_utf8_lossy(&run.stderr);
     assert!(!run.status.success() && stderr.trim().lines().count() == 1 && stderr.contains("triangles"), "{stderr}");
     assert!(!out.exists());
-    // The good mesh solves: the sheet hangs from its left edge under a tip force.
-    std::fs::write(dir.join("ok.toml"), study("ok.msh", &format!("{support}[[force]]\ngroup = \"sheet\"\nvalue = [0.6, 0.0, 0.0]\n[solver]\nmethod = \"newton\"\n"))).unwrap();
-    let s = Study::load(&dir.join("ok.toml")).unwrap();
-    let (r, e) = wrinkle::study::case::run_case(&s.cases()[0], None);
-    assert!(e.is_none() && r.metrics.converged, "{:?}", r.metrics.outcome);
 }
+
+#[test]
+fn an_edge_force_on_a_mesh_file_stretches_it_as_the_closed_form() {
+    // The 2 x 1 mm sheet of the test above, clamped at x = 0 and pulled at x = 2 by F along x,
+    // with ν = 0: homogeneous uniaxial stress, F = (1 + ε) E (ε + ε²/2) t b (Green strain,
+    // S = E E_xx, first Piola–Kirchhoff traction), so the right edge moves by 2ε.
+    let dir = tmp("edge-force");
+    std::fs::create_dir_all(&dir).unwrap();
+    let msh = STRIP_MSH;
+    std::fs::write(dir.join("strip.msh"), msh).unwrap();
+    let text = |force: &str, factor: f64| format!("name = \"f\"\nscene = \"mesh\"\n[mesh]\nfile = \"strip.msh\"\n[material]\nnu = 0.0\n[load]\nfactor = {factor:?}\n[imperfection]\namplitude = 0.0\n[[support]]\ngroup = \"left\"\nfix = \"all\"\n[[force]]\ngroup = \"right\"\n{force}\n[solver]\nmethod = \"newton\"\nr_tol = 1e-20\n");
+    let solve = |t: String| {
+        let s = Study::parse(&t, &dir.join("f.toml")).unwrap();
+        let (r, e) = wrinkle::study::case::run_case(&s.cases()[0], None);
+        assert!(e.is_none() && r.metrics.converged, "{:?}", r.metrics.outcome);
+        let (model, state, _) = r.fields.unwrap();
+        let right: Vec<f64> = (0..model.mesh.n_nodes()).filter(|&n| model.mesh.nodes[n][0] == 2.0).map(|n| state.displacement[n][0]).collect();
+        (right, r.metrics.strain_energy_mJ.unwrap())
+    };
+    let (e, t, f) = (3530.0, 0.025, 0.6);
+    // ε from F by Newton on g(ε) = (1 + ε)(ε + ε²/2) − F/(E t b).
+    let mut eps = f / (e * t);
+    for _ in 0..20 {
+        let g = (1.0 + eps) * (eps + 0.5 * eps * eps) - f / (e * t);
+        eps -= g / ((eps + 0.5 * eps * eps) + (1.0 + eps) * (1.0 + eps));
+    }
+    let (right, energy) = solve(text("value = [0.6, 0.0, 0.0]", 1.0));
+    println!("right edge u_x {right:?} mm, closed form {} mm", 2.0 * eps);
+    assert_eq!(right.len(), 2);
+    for u in &right {
+        assert!((u - 2.0 * eps).abs() <= 1e-9 * 2.0 * eps, "{u} against {} mm", 2.0 * eps);
+    }
+    // A force held at its value ignores the load factor: the same state at λ = 2.
+    let (_, held) = solve(text("value = [0.6, 0.0, 0.0]\nscaled = false", 2.0));
+    let (_, doubled) = solve(text("value = [0.3, 0.0, 0.0]", 2.0));
+    assert!((held - energy).abs() <= 1e-12 * energy && (doubled - energy).abs() <= 1e-12 * energy, "{held}, {doubled} against {energy} mJ");
+}
+
+#[test]
+fn the_scordelis_lo_roof_from_a_mesh_file_matches_the_benchmark_and_the_built_in_row() {
+    // MacNeal & Harder (1985): vertical displacement 0.3024 at the mid-side of the free edge.
+    // The file's quarter roof with the built-in row's supports, self-weight and element; its
+    // directors are averaged element normals (the row's are exact), and it is solved by
+    // Newton on the nonlinear model at a thousandth of the load (linear response).
+    let case = only_case("mesh-scordelis-lo.toml");
+    let (r, e) = wrinkle::study::case::run_case(&case, None);
+    assert!(e.is_none() && r.metrics.converged, "{:?}", r.metrics.outcome);
+    let (model, state, _) = r.fields.unwrap();
+    let phi = 40f64.to_radians();
+    let point = model.mesh.nearest_node([25.0, 25.0 * phi.sin(), 25.0 * phi.cos()]);
+    let w = -1000.0 * state.displacement[point][2];
+    let built_in = wrinkle::verify::scordelis_lo::midside_deflection(16, wrinkle::element::Formulation::Mitc4).unwrap();
+    println!("mesh file {w:.6}, built-in row {built_in:.6}, reference 0.3024");
+    assert!((w / 0.3024 - 1.0).abs() < 0.02, "{w} against 0.3024");
+    assert!((w / built_in - 1.0).abs() < 2e-3, "{w} against the built-in {built_in}");
+}
+
+/// Two quadrilaterals (2 x 1 mm) in MSH 4.1: the named lines "left" (x = 0) and "right"
+/// (x = 2) and the surface "sheet".
+const STRIP_MSH: &str = "$MeshFormat\n4.1 0 8\n$EndMeshFormat\n$PhysicalNames\n3\n1 1 \"left\"\n1 3 \"right\"\n2 2 \"sheet\"\n$EndPhysicalNames\n$Entities\n0 2 1 0\n5 0 0 0 0 1 0 1 1 0\n6 2 0 0 2 1 0 1 3 0\n9 0 0 0 2 1 0 1 2 0\n$EndEntities\n$Nodes\n1 6 1 6\n2 9 0 6\n1\n2\n3\n4\n5\n6\n0 0 0\n1 0 0\n2 0 0\n0 1 0\n1 1 0\n2 1 0\n$EndNodes\n$Elements\n3 4 1 4\n1 5 1 1\n1 1 4\n1 6 1 1\n4 3 6\n2 9 3 2\n2 1 2 5 4\n3 2 3 6 5\n$EndElements\n";

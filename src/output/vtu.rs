@@ -1,6 +1,8 @@
 //! ParaView output (issue 12, item 4): `vtu/<case_id>.vtu`, the final state of a case as a VTK
 //! XML unstructured grid (ASCII), and `cases.pvd`, a collection of every case's file, which
-//! ParaView opens as one series (the case index as its "time").
+//! ParaView opens as one series (the case index as its "time"). A case with a load path also
+//! writes `vtu/<case_id>/level_<k>.vtu` and `vtu/<case_id>.pvd` (the level index as time, its
+//! load in the data set's name).
 //!
 //! Points are the reference positions; point data `u` (mm, vector: Warp By Vector gives the
 //! deformed sheet), `w` (current z, mm) and `director`; cell data `sigma_1`, `sigma_2` (MPa),
@@ -62,15 +64,16 @@ pub fn write_case(path: &Path, model: &Model, state: &State, stresses: &[Element
 
 /// Write `cases.pvd`: the files `vtu/<id>.vtu` of `ids` that exist, in order, as one series.
 pub fn write_collection(out: &Path, ids: &[String]) -> Result<(), OutputError> {
+    let present: Vec<(f64, String, String)> = ids.iter().map(|id| (format!("vtu/{id}.vtu"), id)).filter(|(rel, _)| out.join(rel).is_file()).enumerate().map(|(k, (rel, id))| (k as f64, rel, id.clone())).collect();
+    write_pvd(&out.join("cases.pvd"), &present)
+}
+
+/// Write a ParaView collection: (timestep, file relative to the .pvd, name) per data set.
+pub fn write_pvd(path: &Path, series: &[(f64, String, String)]) -> Result<(), OutputError> {
     let mut s = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"1.0\" byte_order=\"LittleEndian\">\n  <Collection>\n");
-    let mut k = 0;
-    for id in ids {
-        let rel = format!("vtu/{id}.vtu");
-        if out.join(&rel).is_file() {
-            let _ = writeln!(s, "    <DataSet timestep=\"{k}\" group=\"\" part=\"0\" file=\"{rel}\" name=\"{id}\"/>");
-            k += 1;
-        }
+    for (t, rel, name) in series {
+        let _ = writeln!(s, "    <DataSet timestep=\"{t}\" group=\"\" part=\"0\" file=\"{rel}\" name=\"{name}\"/>");
     }
     s.push_str("  </Collection>\n</VTKFile>\n");
-    atomic_write_text(&out.join("cases.pvd"), &s)
+    atomic_write_text(path, &s)
 }

@@ -76,7 +76,7 @@ impl Membrane {
     /// (None for the toggle).
     pub fn from_params(p: &crate::param::Params) -> Option<Membrane> {
         let base = p.scene.membrane()?;
-        let material = Material { youngs_modulus: p.f64(&super::YOUNGS_MODULUS), poisson_ratio: p.f64(&super::POISSON_RATIO), ..base.material };
+        let material = Material { youngs_modulus: p.f64(&super::YOUNGS_MODULUS), poisson_ratio: p.f64(&super::POISSON_RATIO), density: p.f64(&super::DENSITY) };
         Some(Membrane {
             thickness: p.f64(&super::THICKNESS),
             material,

@@ -4,7 +4,7 @@
 //! - Supports hold DOFs of a group's nodes at zero (`fix`) or at a displacement (`displace`,
 //!   mm, times the load factor λ). Two supports that hold one DOF at different values are
 //!   refused, naming the node.
-//! - Forces (N, times λ) are split evenly over a group's nodes.
+//! - Forces (N, times λ unless `scaled = false`) are split evenly over a group's nodes.
 //! - The imperfection is drawn per node whose u_z is free, in the file's node order, exactly as
 //!   the built-in scenes draw it in theirs: a file with the built-in node order reproduces them.
 //! - The start state is the prescribed displacement extended over the free nodes as a
@@ -34,6 +34,10 @@ pub struct Support {
     pub fix: [bool; 5],
     /// Prescribed translations at λ = 1, mm (held DOFs without one stay at zero).
     pub displace: [Option<f64>; 3],
+    /// Symmetry about the plane through each node normal to this global axis (0 x, 1 y, 2 z):
+    /// no translation along it, no rotation about the tangent director × axis
+    /// (`ModelBuilder::symmetry`).
+    pub symmetry: Option<usize>,
 }
 
 /// One `[[force]]` table.
@@ -43,6 +47,9 @@ pub struct Force {
     pub group: String,
     /// Total force at λ = 1, N, split evenly over the group's nodes.
     pub value: V3,
+    /// Multiplied by the load factor λ (default); false: held at `value` (e.g. the fixed pair
+    /// of corner loads while λ raises the other pair).
+    pub scaled: bool,
 }
 
 /// A mesh file with the study's boundary conditions, read and checked once per study.
@@ -67,10 +74,11 @@ impl MeshScene {
         for p in &self.supports {
             let fix: Vec<&str> = DOF_NAMES.iter().zip(p.fix).filter(|(_, f)| *f).map(|(n, _)| *n).collect();
             let disp: Vec<String> = DOF_NAMES.iter().zip(p.displace).filter_map(|(n, d)| d.map(|d| format!("{n}={d:?}"))).collect();
-            s.push_str(&format!("support:{}:{}:{};", p.group, fix.join(","), disp.join(",")));
+            let sym = p.symmetry.map_or(String::new(), |a| format!(":symmetry={}", ["x", "y", "z"][a]));
+            s.push_str(&format!("support:{}:{}:{}{sym};", p.group, fix.join(","), disp.join(",")));
         }
         for f in &self.forces {
-            s.push_str(&format!("force:{}:{:?},{:?},{:?};", f.group, f.value[0], f.value[1], f.value[2]));
+            s.push_str(&format!("force:{}:{:?},{:?},{:?}{};", f.group, f.value[0], f.value[1], f.value[2], if f.scaled { "" } else { ":held" }));
         }
         s
     }
@@ -103,7 +111,7 @@ impl MeshScene {
                 for k in 0..5 {
                     let value = match s.displace.get(k).copied().flatten() {
                         Some(d) => lambda * d,
-                        None if s.fix[k] => 0.0,
+                        None if s.fix[k] || s.symmetry == Some(k) => 0.0,
                         None => continue,
                     };
                     if let Some((v, j)) = held[node][k] {
@@ -136,7 +144,7 @@ impl MeshScene {
         let lambda = p.f64(&super::LOAD_FACTOR);
         let thickness = p.f64(&super::THICKNESS);
         let gravity = p.f64(&super::GRAVITY);
-        let material = Material { youngs_modulus: p.f64(&super::YOUNGS_MODULUS), poisson_ratio: p.f64(&super::POISSON_RATIO), ..super::membrane::KAPTON };
+        let material = Material { youngs_modulus: p.f64(&super::YOUNGS_MODULUS), poisson_ratio: p.f64(&super::POISSON_RATIO), density: p.f64(&super::DENSITY) };
         let imperfection = Imperfection::from_params(p);
         let n = self.mesh.nodes.len();
         let held = self.held(lambda).map_err(ModelError::InvalidBoundary)?;
@@ -160,9 +168,18 @@ impl MeshScene {
                 };
             }
         }
+        for s in &self.supports {
+            if let Some(axis) = s.symmetry {
+                let mut normal = [0.0; 3];
+                normal[axis] = 1.0;
+                for &node in self.group(&s.group) {
+                    b.symmetry(node, normal).map_err(|e| ModelError::InvalidBoundary(format!("support '{}' (symmetry about the {}-plane), node {}: {e}", s.group, ["x", "y", "z"][axis], self.mesh.node_tags[node])))?;
+                }
+            }
+        }
         for f in &self.forces {
             let nodes = self.group(&f.group);
-            let share = lambda / nodes.len().max(1) as f64;
+            let share = if f.scaled { lambda } else { 1.0 } / nodes.len().max(1) as f64;
             for &node in nodes {
                 b.force(node, f.value.map(|c| share * c))?;
             }

@@ -204,6 +204,21 @@ pub static POISSON_RATIO: ParamDef = ParamDef {
     ..THICKNESS_LIKE
 };
 
+/// Mass density, t/mm³ (the weight under `[load] gravity`; dynamic relaxation's masses are
+/// fictitious and do not use it).
+pub static DENSITY: ParamDef = ParamDef {
+    table: "material",
+    key: "density",
+    column: Some("density_t_per_mm3"),
+    unit: "t/mm^3",
+    doc: "mass density (Kapton: 1.13e-9 t/mm^3); only the weight under [load] gravity uses it",
+    in_id: InId::IfNotDefault,
+    default: |s| Value::Float(s.sheet().map_or(Toggle::default().material, |m| m.material).density),
+    check: checks::finite_non_negative,
+    applies: SceneKind::is_membrane,
+    ..THICKNESS_LIKE
+};
+
 /// Prescribed edge displacement δ, mm (membranes).
 pub static DELTA: ParamDef = ParamDef {
     table: "load",
@@ -337,7 +352,7 @@ const THICKNESS_LIKE: ParamDef = ParamDef {
 };
 
 /// The scene-level parameters, in registry order (mesh, geometry, material, load).
-pub static PARAMS: &[&ParamDef] = &[&NX, &NY, &THICKNESS, &YOUNGS_MODULUS, &POISSON_RATIO, &DELTA, &APEX_LOAD, &PATH, &PRESTRAIN, &GRAVITY, &LOAD_FACTOR];
+pub static PARAMS: &[&ParamDef] = &[&NX, &NY, &THICKNESS, &YOUNGS_MODULUS, &POISSON_RATIO, &DELTA, &APEX_LOAD, &PATH, &PRESTRAIN, &GRAVITY, &LOAD_FACTOR, &DENSITY];
 
 /// The parameter that carries the scene's load: δ (membranes), P (toggle) or λ (mesh file).
 pub fn load_param(scene: SceneKind) -> &'static ParamDef {

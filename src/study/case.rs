@@ -245,8 +245,10 @@ pub struct LevelResult {
     pub load: f64,
     /// What the level measured (its own counts and wall time).
     pub metrics: CaseMetrics,
-    /// Its fields (as in `fields/<case_id>.nc`).
-    pub fields: crate::output::netcdf::Fields,
+    /// Its final state.
+    pub state: State,
+    /// Its element stresses (empty when the state is not finite).
+    pub stresses: Vec<ElementStress>,
 }
 
 /// The rows of `path.parquet` of a case: case id, level (0-based), the level's load in the
@@ -428,7 +430,7 @@ pub fn run_case(case: &Case, section_at: Option<f64>) -> (CaseResult, Option<Cas
         }
         total = summed;
         if with_path {
-            result.path.push(LevelResult { load: level, metrics: row.clone(), fields: crate::output::netcdf::Fields::of(&model, &state, &stresses) });
+            result.path.push(LevelResult { load: level, metrics: row.clone(), state: state.clone(), stresses: stresses.clone() });
         }
         let go_on = row.converged && state.is_finite();
         result.metrics = total.clone();

@@ -274,7 +274,7 @@ impl Checker<'_> {
         for (i, t) in entries("support")?.into_iter().enumerate() {
             let DeValue::Table(t) = t.get_ref() else { unreachable!("checked above") };
             let key = |k: &str| format!("support[{}].{k}", i + 1);
-            let (mut group, mut fix, mut displace) = (None, [false; 5], [None; 3]);
+            let (mut group, mut fix, mut displace, mut symmetry) = (None, [false; 5], [None; 3], None);
             for (k, v) in t.iter() {
                 match k.get_ref().as_ref() {
                     "group" => match v.get_ref() {
@@ -312,14 +312,18 @@ impl Checker<'_> {
                             displace[j] = Some(number(&key("displace"), dv)?);
                         }
                     }
-                    other => return Err(self.err(&key(other), k.span(), format!("unknown key '{other}' in [[support]] (expected group, fix, displace)"))),
+                    "symmetry" => match v.get_ref() {
+                        DeValue::String(a) if matches!(a.as_ref(), "x" | "y" | "z") => symmetry = Some(["x", "y", "z"].iter().position(|n| *n == a.as_ref()).unwrap_or(0)),
+                        _ => return Err(self.err(&key("symmetry"), v.span(), "expected \"x\", \"y\" or \"z\": the global axis normal to the symmetry plane")),
+                    },
+                    other => return Err(self.err(&key(other), k.span(), format!("unknown key '{other}' in [[support]] (expected group, fix, displace, symmetry)"))),
                 }
             }
             let group = group.ok_or_else(|| self.err(&key("group"), 0..0, "a [[support]] needs a group"))?;
-            if !fix.iter().any(|f| *f) && displace.iter().all(Option::is_none) {
-                return Err(self.err(&key("fix"), 0..0, format!("support '{group}' holds nothing: give fix and/or displace")));
+            if !fix.iter().any(|f| *f) && displace.iter().all(Option::is_none) && symmetry.is_none() {
+                return Err(self.err(&key("fix"), support_span.clone(), format!("support '{group}' holds nothing: give fix, displace or symmetry")));
             }
-            supports.push(Support { group, fix, displace });
+            supports.push(Support { group, fix, displace, symmetry });
         }
         if supports.is_empty() {
             return Err(self.err("support", support_span, "scene 'mesh' needs at least one [[support]] (a free sheet has rigid-body motions)"));
@@ -328,21 +332,23 @@ impl Checker<'_> {
         for (i, t) in entries("force")?.into_iter().enumerate() {
             let DeValue::Table(t) = t.get_ref() else { unreachable!("checked above") };
             let key = |k: &str| format!("force[{}].{k}", i + 1);
-            let (mut group, mut value) = (None, None);
+            let (mut group, mut value, mut scaled) = (None, None, true);
             for (k, v) in t.iter() {
                 match (k.get_ref().as_ref(), v.get_ref()) {
+                    ("scaled", DeValue::Boolean(b)) => scaled = *b,
+                    ("scaled", _) => return Err(self.err(&key("scaled"), v.span(), "expected a boolean (false: the force is not multiplied by the load factor)")),
                     ("group", DeValue::String(g)) => {
                         known(v.span(), &key("group"), g)?;
                         group = Some(g.to_string());
                     }
                     ("value", DeValue::Array(items)) if items.len() == 3 => value = Some([number(&key("value"), &items[0])?, number(&key("value"), &items[1])?, number(&key("value"), &items[2])?]),
                     ("group" | "value", _) => return Err(self.err(&key(k.get_ref()), v.span(), "expected group = \"name\" and value = [f_x, f_y, f_z] (N)")),
-                    (other, _) => return Err(self.err(&key(other), k.span(), format!("unknown key '{other}' in [[force]] (expected group, value)"))),
+                    (other, _) => return Err(self.err(&key(other), k.span(), format!("unknown key '{other}' in [[force]] (expected group, value, scaled)"))),
                 }
             }
             let group = group.ok_or_else(|| self.err(&key("group"), 0..0, "a [[force]] needs a group"))?;
             let value = value.ok_or_else(|| self.err(&key("value"), 0..0, "a [[force]] needs value = [f_x, f_y, f_z] (N)"))?;
-            forces.push(Force { group, value });
+            forces.push(Force { group, value, scaled });
         }
         let scene = MeshScene { hash: super::grid::fnv1a_bytes(&bytes), file, mesh, supports, forces };
         scene.check().map_err(|e| self.err("support", support_span, format!("{}: {e}", scene.file.display())))?;
@@ -585,6 +591,9 @@ impl Study {
                 if !d.is_empty() {
                     t.insert("displace".into(), toml::Value::Table(d));
                 }
+                if let Some(a) = s.symmetry {
+                    t.insert("symmetry".into(), toml::Value::String(["x", "y", "z"][a].into()));
+                }
                 toml::Value::Table(t)
             });
             doc.insert("support".into(), toml::Value::Array(supports.collect()));
@@ -593,6 +602,9 @@ impl Study {
                     let mut t = toml::Table::new();
                     t.insert("group".into(), toml::Value::String(f.group.clone()));
                     t.insert("value".into(), toml::Value::Array(f.value.iter().map(|v| toml::Value::Float(*v)).collect()));
+                    if !f.scaled {
+                        t.insert("scaled".into(), toml::Value::Boolean(false));
+                    }
                     toml::Value::Table(t)
                 });
                 doc.insert("force".into(), toml::Value::Array(forces.collect()));

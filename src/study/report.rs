@@ -163,8 +163,16 @@ fn is_papers_hybrid(c: &Case) -> bool {
 
 /// The load column of the scene (`load_N` or `delta_mm`).
 fn load_column(scene: SceneKind) -> &'static str {
-    let def = if scene == SceneKind::Toggle { &crate::scene::APEX_LOAD } else { &crate::scene::DELTA };
-    def.column.unwrap_or("load")
+    crate::scene::load_param(scene).column.unwrap_or("load")
+}
+
+/// The heading of the scene's load in tables and figures.
+fn load_heading(scene: SceneKind) -> &'static str {
+    match scene {
+        SceneKind::Toggle => "P (N)",
+        SceneKind::Mesh => "load factor",
+        SceneKind::Shear | SceneKind::Tension => "δ (mm)",
+    }
 }
 
 /// A label of a group: its varying parameters.
@@ -255,7 +263,7 @@ pub fn write_report(out: &Path) -> Result<(), StudyError> {
         groups.entry(group_key(c, &method_columns())).or_default().push(c);
     }
     // Table (the paper's Tables 2–4 in kind).
-    let load_col = if study.scene == SceneKind::Toggle { "P (N)" } else { "δ (mm)" };
+    let load_col = load_heading(study.scene);
     let _ = writeln!(md, "## Cases\n");
     let _ = writeln!(md, "Steps are DR steps + NR iterations (NR in brackets); ratios are wall time over the hybrid's (without line search) in the same group (same parameters, other method).\n");
     let _ = writeln!(md, "| case | method | {load_col} | seed | mesh | steps [NR] | residual evals | wall (s) | ratio to hybrid | outcome | neg. pivots | wrinkles | wavelength (mm) | max abs w (mm) | apex (mm) | strain energy (mJ) |");
@@ -294,8 +302,8 @@ pub fn write_report(out: &Path) -> Result<(), StudyError> {
     monte_carlo(&mut md, out, &plots, &done, &mut figures)?;
     load_path(&mut md, out, &plots, &done, &mut figures)?;
 
-    // Colour maps of w and section profiles (membranes).
-    if let Some((lx, ly, line)) = membrane_section(study.scene, study.output.section_at) {
+    // Colour maps of w (membranes and mesh files) and section profiles (built-in membranes).
+    if study.scene.is_membrane() {
         for c in done.iter().take(MAX_FIGURES) {
             if let Some(f) = fields(c) {
                 let name = format!("w_{}.png", c.id);
@@ -304,6 +312,8 @@ pub fn write_report(out: &Path) -> Result<(), StudyError> {
                 figures.push(name);
             }
         }
+    }
+    if let Some((lx, ly, line)) = membrane_section(study.scene, study.output.section_at) {
         for (key, members) in groups.iter().take(MAX_FIGURES) {
             // Only equilibria are overlaid; a diverged case would set the scale (it is in the table).
             let series: Vec<Series> = members
@@ -452,12 +462,14 @@ fn load_path(md: &mut String, out: &Path, plots: &Path, done: &[&Case], figures:
         cells.entry((group_of(case).1, k as u64)).or_default().push(r);
     }
     let vary: Vec<&str> = varying(done).into_iter().filter(|k| *k != "seed" && *k != "load_path").collect();
-    let load_unit = if first.scene == SceneKind::Toggle { "P (N)" } else { "δ (mm)" };
+    let load_unit = load_heading(first.scene);
     let _ = writeln!(md, "\n## Load path\n");
     let _ = writeln!(md, "Each case takes the loads of its path in order, each level relaxed from the previous state (`path.parquet`, `fields/<case_id>.path.nc`). Mean ± standard deviation over the cases of a group (equal but for the seed) that reached the level converged; stable: no negative pivot.\n");
     let _ = writeln!(md, "| group | level | {load_unit} | cases (stable) | crests | central crests | central spacing (mm) | central amplitude (mm) | edge reaction (N) | strain energy (mJ) |");
     let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
+    // Mean crest count (metric 0) and mean central amplitude (metric 3) along the path.
     let mut curves: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
+    let mut amplitudes: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
     for ((group, k), rows) in &cells {
         let ok: Vec<usize> = rows.iter().copied().filter(|&r| matches!(outcome[r].as_deref(), Some("converged" | "converged_unstable"))).collect();
         let stable = ok.iter().filter(|&&r| pivots[r] == Some(0.0)).count();
@@ -476,19 +488,27 @@ fn load_path(md: &mut String, out: &Path, plots: &Path, done: &[&Case], figures:
         let label = by_id.get(ids[rows[0]].as_deref().unwrap_or("")).map_or(String::new(), |c| label_of(c, &vary));
         let delta = load[rows[0]].unwrap_or(f64::NAN);
         let _ = writeln!(md, "| {label} | {k} | {delta} | {} ({stable}) | {} |", ok.len(), stats.join(" | "));
-        if let Some(m) = sample(ok.iter().filter_map(|&r| values[0][r])).mean {
-            curves.entry(if label.is_empty() { group.clone() } else { label.clone() }).or_default().push((delta, m));
+        let name = if label.is_empty() { group.clone() } else { label.clone() };
+        for (target, metric) in [(&mut curves, 0), (&mut amplitudes, 3)] {
+            if let Some(m) = sample(ok.iter().filter_map(|&r| values[metric][r])).mean {
+                target.entry(name.clone()).or_default().push((delta, m));
+            }
         }
     }
-    if !curves.is_empty() {
-        let name = "load_path_crests.png".to_string();
+    for (file, curves, title, y_label) in [
+        ("load_path_crests.png", &curves, "crests along the load path (mean over seeds)", "crests along the section line"),
+        ("load_path_amplitude.png", &amplitudes, "central amplitude along the load path (mean over seeds)", "central amplitude (mm)"),
+    ] {
+        if curves.is_empty() {
+            continue;
+        }
         let series: Vec<crate::output::charts::Series> = curves
             .iter()
             .take(MAX_FIGURES)
-            .map(|(g, points)| crate::output::charts::Series { label: if curves.len() == 1 { "mean crest count".into() } else { g.clone() }, points: points.clone(), markers: true, line: true })
+            .map(|(g, points)| crate::output::charts::Series { label: if curves.len() == 1 { "mean over the seeds".into() } else { g.clone() }, points: points.clone(), markers: true, line: true })
             .collect();
-        line_chart(&plots.join(&name), &Axes { title: "crests along the load path (mean over seeds)", x_label: load_unit, y_label: "crests along the section line", log_x: false, log_y: false }, &series)?;
-        figures.push(name);
+        line_chart(&plots.join(file), &Axes { title, x_label: load_unit, y_label, log_x: false, log_y: false }, &series)?;
+        figures.push(file.to_string());
     }
     Ok(())
 }

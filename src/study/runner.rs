@@ -137,7 +137,7 @@ fn complete(study: &Study, out: &Path, case: &Case) -> bool {
         && (!study.output.history || history_file(out, &case.id).is_file())
         && (!study.output.fields || fields_file(out, &case.id).is_file())
         && (!study.output.vtu || vtu_file(out, &case.id).is_file())
-        && (case.params.levels(&crate::scene::PATH).is_empty() || path_file(out, &case.id).is_file())
+        && (case.params.levels(&crate::scene::PATH).is_empty() || (path_file(out, &case.id).is_file() && (!study.output.vtu || out.join("vtu").join(format!("{}.pvd", case.id)).is_file())))
 }
 
 /// Attribute names of `scipy.io.netcdf_file` objects (scipy stores global attributes as
@@ -195,9 +195,23 @@ fn write_case(study: &Study, out: &Path, case: &Case, result: &mut CaseResult) -
             crate::output::vtu::write_case(&vtu_file(out, id), model, state, stresses)?;
         }
     }
-    if !result.path.is_empty() {
+    if let (false, Some((model, _, _))) = (result.path.is_empty(), &result.fields) {
         if study.output.fields {
-            netcdf::write_path(&path_fields_file(out, id), &level_columns(case, &result.path), &result.path.iter().map(|l| l.fields.clone()).collect::<Vec<_>>())?;
+            let levels: Vec<netcdf::Fields> = result.path.iter().map(|l| netcdf::Fields::of(model, &l.state, &l.stresses)).collect();
+            netcdf::write_path(&path_fields_file(out, id), &level_columns(case, &result.path), &levels)?;
+        }
+        if study.output.vtu {
+            // vtu/<case_id>/level_<k>.vtu and vtu/<case_id>.pvd, the levels as a series.
+            let dir = out.join("vtu").join(id);
+            std::fs::create_dir_all(&dir).map_err(|e| OutputError::Io { path: dir.clone(), message: e.to_string() })?;
+            let mut series = Vec::new();
+            for (k, l) in result.path.iter().enumerate() {
+                let rel = format!("{id}/level_{k}.vtu");
+                crate::output::vtu::write_case(&out.join("vtu").join(&rel), model, &l.state, &l.stresses)?;
+                // ParaView orders a series by time: the level index (the load may go back).
+                series.push((k as f64, rel, format!("level {k}: {:?}", l.load)));
+            }
+            crate::output::vtu::write_pvd(&out.join("vtu").join(format!("{id}.pvd")), &series)?;
         }
         let mut p = parquet::frame(&super::case::path_records(case, &result.path)).map_err(|e| OutputError::Encode { path: path_file(out, id), message: e.to_string() })?;
         parquet::write(&path_file(out, id), &mut p)?;
@@ -425,6 +439,15 @@ pub fn merge(inputs: &[PathBuf], out: &Path, force: bool) -> Result<usize, Study
             copy(path_fields_file(dir, id), path_fields_file(out, id))?;
             copy(path_file(dir, id), path_file(out, id))?;
             copy(vtu_file(dir, id), vtu_file(out, id))?;
+            // A load path's ParaView series: vtu/<id>.pvd and the level files it lists.
+            let series = dir.join("vtu").join(id);
+            if series.is_dir() {
+                std::fs::create_dir_all(out.join("vtu").join(id)).map_err(|e| io_err(out, e))?;
+                for e in std::fs::read_dir(&series).map_err(|e| io_err(&series, e))?.flatten() {
+                    copy(e.path(), out.join("vtu").join(id).join(e.file_name()))?;
+                }
+                copy(dir.join("vtu").join(format!("{id}.pvd")), out.join("vtu").join(format!("{id}.pvd")))?;
+            }
             if history_file(dir, id).is_file() {
                 have_history = true;
                 copy(history_file(dir, id), history_file(out, id))?;

@@ -7,17 +7,36 @@ gmsh). The .msh files are committed; run this script from anywhere to make them 
   38 x 13 structured mesh, nodes and quadrilaterals in the built-in order (node (i, j) is
   number j*(nx+1) + i + 1), as ASCII and as binary MSH 4.1. With the supports of
   studies/mesh-shear-structured.toml they reproduce scene = "shear" exactly.
-- shear-4mm.msh: the same on the 95 x 32 mesh of the paper.
 - shear-unstructured-4mm.msh: the sheet meshed by gmsh's Frontal-Delaunay for quads with
   recombination into quadrilaterals only (about 4 mm).
 Physical groups: "bottom" (y = 0), "top" (y = 128, the moved edge), "sheet" (the surface).
+- square-10mm.msh: the corner-loaded square of Wong & Pellegrino's second experiment, a
+  500 x 500 mm sheet whose corners are cut at 45 degrees (20 mm along each side) where the
+  corner loads act; about 10 mm quadrilaterals. Groups: "c1" ... "c4" (the cut edges at
+  (0, 0), (500, 0), (500, 500), (0, 500)), "centre" and "east" (nodes at (250, 250) and
+  (375, 250), which hold the in-plane rigid-body motion), "sheet".
+- scordelis-lo-16.msh: a quarter of the Scordelis-Lo roof (MacNeal & Harder 1985): the
+  cylinder of radius 25 about the x axis, x in [0, 25], 0 to 40 degrees from the crown,
+  16 x 16 quadrilaterals in the order of the built-in verification row. Groups: "diaphragm"
+  (x = 0), "midspan" (x = 25), "crown" (the symmetry line at y = 0), "roof".
 """
+import math
 import os
 
 import gmsh
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 LX, LY = 380.0, 128.0
+
+
+def quadrilaterals(size: float) -> None:
+    """Frontal-Delaunay for quads, recombined; the subdivision makes every element a
+    quadrilateral and halves the size, so mesh at twice the target."""
+    gmsh.option.setNumber("Mesh.Algorithm", 8)
+    gmsh.option.setNumber("Mesh.RecombineAll", 1)
+    gmsh.option.setNumber("Mesh.SubdivisionAlgorithm", 1)
+    gmsh.option.setNumber("Mesh.MeshSizeMin", 2 * size)
+    gmsh.option.setNumber("Mesh.MeshSizeMax", 2 * size)
 
 
 def structured(name: str, nx: int, ny: int, binary: bool = False) -> None:
@@ -51,13 +70,7 @@ def unstructured(name: str, size: float) -> None:
     gmsh.model.add(name)
     gmsh.model.occ.addRectangle(0, 0, 0, LX, LY)
     gmsh.model.occ.synchronize()
-    # Frontal-Delaunay for quads, recombined; the subdivision makes every element a
-    # quadrilateral and halves the size, so mesh at twice the target.
-    gmsh.option.setNumber("Mesh.Algorithm", 8)
-    gmsh.option.setNumber("Mesh.RecombineAll", 1)
-    gmsh.option.setNumber("Mesh.SubdivisionAlgorithm", 1)
-    gmsh.option.setNumber("Mesh.MeshSizeMin", 2 * size)
-    gmsh.option.setNumber("Mesh.MeshSizeMax", 2 * size)
+    quadrilaterals(size)
     gmsh.model.mesh.generate(2)
     curves = {"bottom": [], "top": []}
     for dim, tag in gmsh.model.getEntities(1):
@@ -74,12 +87,68 @@ def unstructured(name: str, size: float) -> None:
     gmsh.model.remove()
 
 
+def corner_square(name: str, size: float, side: float = 500.0, cut: float = 20.0) -> None:
+    gmsh.model.add(name)
+    occ = gmsh.model.occ
+    corners = [(cut, 0), (side - cut, 0), (side, cut), (side, side - cut), (side - cut, side), (cut, side), (0, side - cut), (0, cut)]
+    points = [occ.addPoint(x, y, 0) for x, y in corners]
+    lines = [occ.addLine(points[i], points[(i + 1) % 8]) for i in range(8)]
+    surface = occ.addPlaneSurface([occ.addCurveLoop(lines)])
+    centre = occ.addPoint(side / 2, side / 2, 0)
+    east = occ.addPoint(3 * side / 4, side / 2, 0)
+    occ.synchronize()
+    gmsh.model.mesh.embed(0, [centre, east], 2, surface)
+    quadrilaterals(size)
+    gmsh.model.mesh.generate(2)
+    # The cut edges are lines 8 (at (0, 0)), 2, 4 and 6, counter-clockwise from (0, 0).
+    for group, line in (("c1", lines[7]), ("c2", lines[1]), ("c3", lines[3]), ("c4", lines[5])):
+        gmsh.model.addPhysicalGroup(1, [line], name=group)
+    gmsh.model.addPhysicalGroup(0, [centre], name="centre")
+    gmsh.model.addPhysicalGroup(0, [east], name="east")
+    gmsh.model.addPhysicalGroup(2, [surface], name="sheet")
+    gmsh.option.setNumber("Mesh.Binary", 0)
+    gmsh.write(os.path.join(HERE, name + ".msh"))
+    gmsh.model.remove()
+
+
+def scordelis_lo(name: str, n: int, r: float = 25.0, half_length: float = 25.0, angle: float = 40.0) -> None:
+    gmsh.model.add(name)
+    roof = gmsh.model.addDiscreteEntity(2)
+    edges = {k: gmsh.model.addDiscreteEntity(1) for k in ("diaphragm", "midspan", "crown")}
+    node = lambda i, j: j * (n + 1) + i + 1
+    tags, coords = [], []
+    for j in range(n + 1):
+        t = math.radians(angle) * j / n
+        for i in range(n + 1):
+            tags.append(node(i, j))
+            coords += [half_length * i / n, r * math.sin(t), r * math.cos(t)]
+    gmsh.model.mesh.addNodes(2, roof, tags, coords)
+    # (i, j), (i+1, j), (i+1, j+1), (i, j+1): the outward normal, as the built-in panel.
+    quads = [k for j in range(n) for i in range(n) for k in (node(i, j), node(i + 1, j), node(i + 1, j + 1), node(i, j + 1))]
+    gmsh.model.mesh.addElementsByType(roof, 3, list(range(1, n * n + 1)), quads)
+    first = n * n + 1
+    lines = {
+        "diaphragm": [k for j in range(n) for k in (node(0, j), node(0, j + 1))],
+        "midspan": [k for j in range(n) for k in (node(n, j), node(n, j + 1))],
+        "crown": [k for i in range(n) for k in (node(i, 0), node(i + 1, 0))],
+    }
+    for group, conn in lines.items():
+        gmsh.model.mesh.addElementsByType(edges[group], 1, list(range(first, first + n)), conn)
+        first += n
+        gmsh.model.addPhysicalGroup(1, [edges[group]], name=group)
+    gmsh.model.addPhysicalGroup(2, [roof], name="roof")
+    gmsh.option.setNumber("Mesh.Binary", 0)
+    gmsh.write(os.path.join(HERE, name + ".msh"))
+    gmsh.model.remove()
+
+
 if __name__ == "__main__":
     gmsh.initialize()
     gmsh.option.setNumber("General.Terminal", 0)
     gmsh.option.setNumber("Mesh.MshFileVersion", 4.1)
     structured("shear-10mm", 38, 13)
     structured("shear-10mm-binary", 38, 13, binary=True)
-    structured("shear-4mm", 95, 32)
     unstructured("shear-unstructured-4mm", 4.0)
+    corner_square("square-10mm", 10.0)
+    scordelis_lo("scordelis-lo-16", 16)
     gmsh.finalize()

@@ -138,6 +138,20 @@ def check_path(out: str, summary: pl.DataFrame) -> None:
             assert (ds["u_z"].isel(level=-1).values == final["u_z"].values).all()
             by_load = ds["strain_energy_mJ"].groupby(key).max()
             assert by_load.sizes[key] == len(set(rows[key].to_list()))
+        pvd = os.path.join(out, "vtu", case_id + ".pvd")
+        if os.path.exists(pvd):
+            # The levels as a ParaView series (the level index as its time, the load in the
+            # name); meshio reads every level.
+            import xml.etree.ElementTree as ET
+            import meshio
+            import numpy as np
+            sets = list(ET.parse(pvd).getroot().iter("DataSet"))
+            assert [float(d.get("timestep")) for d in sets] == list(range(rows.height))
+            assert [float(d.get("name").split(": ")[1]) for d in sets] == rows[key].to_list()
+            with xr.open_dataset(os.path.join(out, "fields", case_id + ".path.nc")) as ds:
+                for k, d in enumerate(sets):
+                    m = meshio.read(os.path.join(out, "vtu", d.get("file")))
+                    assert np.array_equal(m.point_data["u"][:, 2], ds["u_z"].isel(level=k).values), f"level {k}"
         print(f"{out}: {case_id}: {rows.height} levels, crests {rows['crest_count'].to_list()}")
 
 
