@@ -329,13 +329,13 @@ impl DynamicRelaxation {
                 }
             }
             if !state.is_finite() {
-                exec.dr_step(f64::NAN, displacement, self.kinetic_energy());
+                exec.dr_step(f64::NAN, displacement, self.kinetic_energy(), state);
                 exec.report.residual = f64::NAN;
                 return DrExit::Diverged;
             }
             let prev_residual = residual;
             residual = Self::residual(ev, state, exec);
-            exec.dr_step(prev_residual, displacement, self.kinetic_energy());
+            exec.dr_step(prev_residual, displacement, self.kinetic_energy(), state);
         }
     }
 

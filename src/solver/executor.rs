@@ -4,6 +4,7 @@
 
 use super::report::{HistoryRow, Phase, SolveReport, Switch, SwitchReason};
 use super::settings::Budget;
+use crate::model::state::State;
 use std::time::Instant;
 
 /// A budget that ends the solve.
@@ -32,6 +33,8 @@ pub struct Executor {
     max_steps: usize,
     deadline: Option<Instant>,
     sample_every: usize,
+    /// Keep the state every this many steps (0: never; `[output] vtu_stride`).
+    snapshot_every: usize,
     started: Instant,
 }
 
@@ -41,7 +44,20 @@ impl Executor {
         let started = Instant::now();
         // A limit too large for `Instant` is no limit.
         let deadline = std::time::Duration::try_from_secs_f64(budget.max_wall_s).ok().and_then(|d| started.checked_add(d));
-        Executor { report: SolveReport::new(), max_steps: budget.max_steps, deadline, sample_every: history_stride.max(1), started }
+        Executor { report: SolveReport::new(), max_steps: budget.max_steps, deadline, sample_every: history_stride.max(1), snapshot_every: 0, started }
+    }
+
+    /// Keep a copy of the state every `stride` steps (DR steps and Newton iterations counted
+    /// together) in the report's `snapshots`; 0 keeps none.
+    pub fn with_snapshots(mut self, stride: usize) -> Executor {
+        self.snapshot_every = stride;
+        self
+    }
+
+    fn snapshot(&mut self, state: &State) {
+        if self.snapshot_every > 0 && self.step() % self.snapshot_every == 0 {
+            self.report.snapshots.push((self.step(), state.clone()));
+        }
     }
 
     /// Whether another DR step may be taken.
@@ -65,19 +81,21 @@ impl Executor {
         self.report.dr_steps + self.report.nr_iterations
     }
 
-    /// Count a DR step; record it when it falls on the history stride.
-    pub fn dr_step(&mut self, residual: f64, displacement: f64, kinetic_energy: f64) {
+    /// Count a DR step that led to `state`; record it when it falls on the history stride.
+    pub fn dr_step(&mut self, residual: f64, displacement: f64, kinetic_energy: f64, state: &State) {
         self.report.dr_steps += 1;
         if self.report.dr_steps % self.sample_every == 0 {
             self.report.history.push(HistoryRow { step: self.step(), phase: Phase::Dr, residual, displacement, kinetic_energy });
         }
+        self.snapshot(state);
     }
 
-    /// Count and record a Newton iteration.
-    pub fn nr_iteration(&mut self, residual: f64, displacement: f64) {
+    /// Count and record a Newton iteration that led to `state`.
+    pub fn nr_iteration(&mut self, residual: f64, displacement: f64, state: &State) {
         self.report.nr_iterations += 1;
         self.report.displacement = displacement;
         self.report.history.push(HistoryRow { step: self.step(), phase: Phase::Nr, residual, displacement, kinetic_energy: 0.0 });
+        self.snapshot(state);
     }
 
     /// Record a phase switch of the hybrid (the tolerances in force after it).

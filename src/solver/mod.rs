@@ -52,7 +52,7 @@ pub fn solve(model: &Model, settings: &SolverSettings, state: &mut State, load_f
     let t0 = std::time::Instant::now();
     let shell = Shell::new(model, settings.threads).map_err(|e| SolverError::Threads { threads: settings.threads, message: e.to_string() })?;
     let mut ev = Counted::new(shell, load_factor)?;
-    let mut exec = Executor::new(&settings.budget, settings.history_stride);
+    let mut exec = Executor::new(&settings.budget, settings.history_stride).with_snapshots(settings.snapshot_stride);
     let final_tol = Tolerances { r_tol: settings.r_tol, u_tol: settings.u_tol };
     match settings.method {
         Method::Hybrid => {

@@ -124,7 +124,7 @@ pub fn phase<P: Problem>(ev: &mut Counted<P>, state: &mut State, rules: &PhaseRu
             },
         };
         iteration += 1;
-        exec.nr_iteration(a.residual, u);
+        exec.nr_iteration(a.residual, u, state);
         if !state.is_finite() {
             return PhaseEnd::Left(SwitchReason::Diverged);
         }

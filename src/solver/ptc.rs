@@ -76,14 +76,14 @@ pub fn solve<P: Problem>(ev: &mut Counted<P>, r_tol: f64, mass_safety: f64, max_
                 let rho = if predicted < 0.0 { actual / predicted } else { -1.0 };
                 if actual.is_finite() && actual < 0.0 && rho > 0.0 && trial.is_finite() {
                     *state = trial;
-                    exec.nr_iteration(a.residual, u);
+                    exec.nr_iteration(a.residual, u, state);
                     dtau = (dtau * if rho > 0.75 { 4.0 } else if rho > 0.25 { 2.0 } else { 1.0 }).min(MAX_STEP);
                     accepted = true;
                 } else if actual.is_finite() && actual.abs() <= 1e-14 * potential0.abs().max(f64::MIN_POSITIVE) && a.residual <= 1e3 * r_tol {
                     // At the round-off of Π near the solution a Newton-like step cannot show a
                     // decrease; take it if it is not an increase beyond round-off.
                     *state = trial;
-                    exec.nr_iteration(a.residual, u);
+                    exec.nr_iteration(a.residual, u, state);
                     accepted = true;
                 }
             }

@@ -161,6 +161,8 @@ pub struct SolveReport {
     pub displacement: f64,
     /// Strain energy at the final state, N·mm.
     pub strain_energy: f64,
+    /// States kept every `vtu_stride` steps: (running step, state) (`Executor::with_snapshots`).
+    pub snapshots: Vec<(usize, crate::model::state::State)>,
 }
 
 impl SolveReport {
@@ -177,6 +179,7 @@ impl SolveReport {
             switches: Vec::new(),
             wall_s: 0.0,
             history: Vec::new(),
+            snapshots: Vec::new(),
             final_inertia: None,
             residual: f64::NAN,
             displacement: f64::NAN,

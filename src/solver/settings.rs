@@ -161,6 +161,8 @@ pub struct SolverSettings {
     pub mass: MassSettings,
     /// Record every n-th DR step in the history (Newton iterations are all recorded).
     pub history_stride: usize,
+    /// Keep the state every n-th step for the ParaView series (0: none; `[output] vtu_stride`).
+    pub snapshot_stride: usize,
     /// Threads evaluating elements inside this one solve (1: the calling thread). A run
     /// property, not a case parameter: results are bit-identical for any value.
     pub threads: usize,
@@ -177,6 +179,7 @@ impl Default for SolverSettings {
             load_steps: 1,
             mass: MassSettings::default(),
             history_stride: 1,
+            snapshot_stride: 0,
             threads: 1,
         }
     }
@@ -195,6 +198,7 @@ impl SolverSettings {
             hybrid: HybridSettings { r_tol_initial: p.f64(&R_TOL_INITIAL), u_tol_initial: p.f64(&U_TOL_INITIAL), alpha: p.f64(&ALPHA), beta: p.f64(&BETA), step, ..d.hybrid },
             budget: Budget { max_steps: p.usize(&MAX_STEPS), max_iterations: p.usize(&NR_MAX_ITER), max_wall_s: p.f64(&MAX_WALL_S) },
             history_stride: p.usize(&HISTORY_STRIDE),
+            snapshot_stride: p.usize(&VTU_STRIDE),
             ..d
         }
     }
@@ -344,5 +348,16 @@ pub static HISTORY_STRIDE: ParamDef = ParamDef {
     ..METHOD
 };
 
-/// The `[solver]` parameters, in registry order.
-pub static PARAMS: &[&ParamDef] = &[&METHOD, &ALPHA, &BETA, &R_TOL_INITIAL, &U_TOL_INITIAL, &R_TOL, &U_TOL, &NR_MAX_ITER, &MAX_STEPS, &LINE_SEARCH, &MAX_WALL_S, &HISTORY_STRIDE];
+/// States along the solve for ParaView: declared here, in `[output]`, because the solver keeps
+/// them (`Executor::with_snapshots`); the runner writes them.
+pub static VTU_STRIDE: ParamDef = ParamDef {
+    table: "output",
+    key: "vtu_stride",
+    doc: "with vtu = true: also write the state every n-th step (DR steps and Newton iterations) as vtu/<case_id>.steps.pvd; 0: none",
+    default: |_| Value::UInt(0),
+    check: checks::any,
+    ..HISTORY_STRIDE
+};
+
+/// The `[solver]` parameters, in registry order (and `[output] vtu_stride`).
+pub static PARAMS: &[&ParamDef] = &[&METHOD, &ALPHA, &BETA, &R_TOL_INITIAL, &U_TOL_INITIAL, &R_TOL, &U_TOL, &NR_MAX_ITER, &MAX_STEPS, &LINE_SEARCH, &MAX_WALL_S, &HISTORY_STRIDE, &VTU_STRIDE];

@@ -236,6 +236,9 @@ pub struct CaseResult {
     pub fields: Option<(Model, State, Vec<ElementStress>)>,
     /// A case with a load path: one entry per level reached, in order (empty without a path).
     pub path: Vec<LevelResult>,
+    /// States every `[output] vtu_stride` steps: (running step over all levels, state, element
+    /// stresses).
+    pub snapshots: Vec<(u64, State, Vec<ElementStress>)>,
 }
 
 /// One level of a load path.
@@ -386,7 +389,7 @@ pub fn run_case(case: &Case, section_at: Option<f64>) -> (CaseResult, Option<Cas
     let levels = crate::scene::levels(&case.params);
     let with_path = !case.params.levels(&crate::scene::PATH).is_empty();
     let mut total = CaseMetrics::setup_failed();
-    let mut result = CaseResult { metrics: total.clone(), history: Vec::new(), fields: None, path: Vec::new() };
+    let mut result = CaseResult { metrics: total.clone(), history: Vec::new(), fields: None, path: Vec::new(), snapshots: Vec::new() };
     let mut carried: Option<(State, State)> = None;
     let mut offset = 0u64;
     for (k, &level) in levels.iter().enumerate() {
@@ -419,6 +422,10 @@ pub fn run_case(case: &Case, section_at: Option<f64>) -> (CaseResult, Option<Cas
             result.history.push(HistoryRecord { case_id: case.id.clone(), step: offset, phase: "level", residual: f64::NAN, displacement: f64::NAN, kinetic_energy: f64::NAN, event: Some(format!("level:{k}:{level:?}")) });
         }
         result.history.extend(history_rows(&case.id, &report, offset));
+        for (step, snapshot) in &report.snapshots {
+            let stresses = if snapshot.is_finite() { element_stresses(&model, snapshot) } else { Vec::new() };
+            result.snapshots.push((offset + *step as u64, snapshot.clone(), stresses));
+        }
         offset = result.history.last().map_or(offset, |h| h.step + 1);
         // The summary row: this level's state, the counts and time of every level so far.
         let mut summed = row.clone();

@@ -522,6 +522,10 @@ impl Study {
                 return Err(c.err(&def.dotted(), span.clone(), format!("no case of this study can use it, so no case is left ({})", def.doc)));
             }
         }
+        if base.usize(&crate::solver::settings::VTU_STRIDE) > 0 && !base.bool(&VTU) {
+            let span = given.iter().find(|(d, _, _)| std::ptr::eq(*d, &crate::solver::settings::VTU_STRIDE)).map_or(0..0, |(_, _, s)| s.clone());
+            return Err(c.err("output.vtu_stride", span, "writes ParaView files: it needs [output] vtu = true"));
+        }
         let mesh_file = if scene == SceneKind::Mesh { Some(std::sync::Arc::new(c.mesh_scene(doc)?)) } else { None };
         let output = OutputSettings { fields: base.bool(&FIELDS), history: base.bool(&HISTORY), section_at: scene.membrane().is_some().then(|| base.f64(&SECTION_AT)), vtu: base.bool(&VTU) };
         Ok(Study { name, scene, grid, base, output, element_size: sizes_given, mesh_file, path: path.to_path_buf() })

@@ -216,6 +216,18 @@ fn write_case(study: &Study, out: &Path, case: &Case, result: &mut CaseResult) -
         let mut p = parquet::frame(&super::case::path_records(case, &result.path)).map_err(|e| OutputError::Encode { path: path_file(out, id), message: e.to_string() })?;
         parquet::write(&path_file(out, id), &mut p)?;
     }
+    if let (true, false, Some((model, _, _))) = (study.output.vtu, result.snapshots.is_empty(), &result.fields) {
+        // vtu/<case_id>/step_<n>.vtu and vtu/<case_id>.steps.pvd: the solve as a series.
+        let dir = out.join("vtu").join(id);
+        std::fs::create_dir_all(&dir).map_err(|e| OutputError::Io { path: dir.clone(), message: e.to_string() })?;
+        let mut series = Vec::new();
+        for (step, state, stresses) in &result.snapshots {
+            let rel = format!("{id}/step_{step}.vtu");
+            crate::output::vtu::write_case(&out.join("vtu").join(&rel), model, state, stresses)?;
+            series.push((*step as f64, rel, format!("step {step}")));
+        }
+        crate::output::vtu::write_pvd(&out.join("vtu").join(format!("{id}.steps.pvd")), &series)?;
+    }
     if study.output.history {
         let mut h = parquet::history_frame(&result.history).map_err(|e| OutputError::Encode { path: history_file(out, id), message: e.to_string() })?;
         parquet::write(&history_file(out, id), &mut h)?;
@@ -439,7 +451,8 @@ pub fn merge(inputs: &[PathBuf], out: &Path, force: bool) -> Result<usize, Study
             copy(path_fields_file(dir, id), path_fields_file(out, id))?;
             copy(path_file(dir, id), path_file(out, id))?;
             copy(vtu_file(dir, id), vtu_file(out, id))?;
-            // A load path's ParaView series: vtu/<id>.pvd and the level files it lists.
+            // A case's ParaView series (its load path, its steps): the .pvd files and the
+            // files they list.
             let series = dir.join("vtu").join(id);
             if series.is_dir() {
                 std::fs::create_dir_all(out.join("vtu").join(id)).map_err(|e| io_err(out, e))?;
@@ -447,6 +460,7 @@ pub fn merge(inputs: &[PathBuf], out: &Path, force: bool) -> Result<usize, Study
                     copy(e.path(), out.join("vtu").join(id).join(e.file_name()))?;
                 }
                 copy(dir.join("vtu").join(format!("{id}.pvd")), out.join("vtu").join(format!("{id}.pvd")))?;
+                copy(dir.join("vtu").join(format!("{id}.steps.pvd")), out.join("vtu").join(format!("{id}.steps.pvd")))?;
             }
             if history_file(dir, id).is_file() {
                 have_history = true;

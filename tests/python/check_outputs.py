@@ -152,6 +152,15 @@ def check_path(out: str, summary: pl.DataFrame) -> None:
                 for k, d in enumerate(sets):
                     m = meshio.read(os.path.join(out, "vtu", d.get("file")))
                     assert np.array_equal(m.point_data["u"][:, 2], ds["u_z"].isel(level=k).values), f"level {k}"
+        steps = os.path.join(out, "vtu", case_id + ".steps.pvd")
+        if os.path.exists(steps):
+            # The solve as a series: increasing steps, every listed file read by meshio.
+            import xml.etree.ElementTree as ET
+            import meshio
+            times = [float(d.get("timestep")) for d in ET.parse(steps).getroot().iter("DataSet")]
+            assert times and times == sorted(times), times
+            for d in ET.parse(steps).getroot().iter("DataSet"):
+                assert meshio.read(os.path.join(out, "vtu", d.get("file"))).points.shape[1] == 3
         print(f"{out}: {case_id}: {rows.height} levels, crests {rows['crest_count'].to_list()}")
 
 

@@ -132,7 +132,7 @@ fn kinetic_dr_and_fire_reach_the_ldlt_solution_of_a_linear_problem() {
 /// `UnstablePolicy::Accept` stops there (negative pivots); `Reject` goes back to DR with the
 /// switch recorded; the stability gate then checks DR states before Newton may start again.
 /// (At 38 × 20 every variant ends on a shallow 4-pivot saddle; that the gated hybrid ends
-/// stable is asserted at 76 × 40 in `tests/membranes.rs`.)
+/// stable is asserted at 76 × 40 in `tests/integration/membranes.rs`.)
 #[test]
 fn the_hybrid_policies_decide_what_happens_at_the_flat_saddle() {
     use wrinkle::scene::membrane::Membrane;

@@ -68,6 +68,7 @@ fn bad_input_is_refused_naming_the_key_and_the_line() {
         ("[solver]\nhistory_stride = [1, 2]\n", "a study-wide key given a list", &["test.toml:4", "solver.history_stride", "one value"]),
         ("[solver]\nmax_wall_s = 0.0\n", "a zero time limit", &["test.toml:4", "solver.max_wall_s"]),
         ("[load]\npath = []\n", "an empty path", &["test.toml:4", "load.path", "no level"]),
+        ("[output]\nvtu_stride = 10\n", "vtu_stride without vtu", &["test.toml:4", "output.vtu_stride", "vtu = true"]),
         ("[load]\npath = [1.0, \"two\"]\n", "a path with a word", &["test.toml:4", "load.path", "a number as a level"]),
         ("[load]\npath = 3.0\n", "a path that is no list", &["test.toml:4", "load.path", "a list of numbers"]),
         ("[load]\npath = [1.0, nan]\n", "a non-finite level", &["test.toml:4", "load.path", "level 2"]),
@@ -278,9 +279,19 @@ fn a_study_named_with_quotes_runs_and_its_study_toml_runs_again_to_the_same_case
 #[test]
 fn vtu_files_hold_the_fields_of_every_case_and_the_collection_lists_them() {
     let out = tmp("vtu");
-    let study = parse(&format!("{SMALL}\n[output]\nvtu = true\n")).unwrap();
+    let study = parse(&format!("{SMALL}\n[output]\nvtu = true\nvtu_stride = 40\n")).unwrap();
     study::run(&study, &opts(&out, 2)).unwrap();
     let pvd = std::fs::read_to_string(out.join("cases.pvd")).unwrap();
+    // The solve as a series: every 40th step, each listed file written, steps increasing, the
+    // last one not beyond the case's steps.
+    for case in study.cases() {
+        let steps = std::fs::read_to_string(out.join("vtu").join(format!("{}.steps.pvd", case.id))).unwrap();
+        let listed: Vec<u64> = steps.split("timestep=\"").skip(1).map(|t| t.split('"').next().unwrap().parse().unwrap()).collect();
+        assert!(!listed.is_empty() && listed.iter().all(|s| s % 40 == 0) && listed.windows(2).all(|w| w[0] < w[1]), "{listed:?}");
+        for s in &listed {
+            assert!(out.join("vtu").join(&case.id).join(format!("step_{s}.vtu")).is_file());
+        }
+    }
     for (k, case) in study.cases().iter().enumerate() {
         assert!(pvd.contains(&format!("timestep=\"{k}\" group=\"\" part=\"0\" file=\"vtu/{}.vtu\"", case.id)), "{pvd}");
         let vtu = std::fs::read_to_string(out.join("vtu").join(format!("{}.vtu", case.id))).unwrap();

@@ -1,0 +1,15 @@
+//! The integration tests, one binary: each module is one file of what used to be a test
+//! binary of its own (`cargo test --release study::` runs one of them). One binary links the
+//! crate and polars once instead of ten times, which takes minutes off a clean build on two
+//! cores.
+
+mod case_ids;
+mod ensemble;
+mod membranes;
+mod newton;
+mod robustness;
+mod solvers;
+mod study;
+mod tension_field;
+mod toggle;
+mod verification;
