@@ -10,6 +10,9 @@ gmsh). The .msh files are committed; run this script from anywhere to make them 
 - shear-unstructured-4mm.msh: the sheet meshed by gmsh's Frontal-Delaunay for quads with
   recombination into quadrilaterals only (about 4 mm).
 Physical groups: "bottom" (y = 0), "top" (y = 128, the moved edge), "sheet" (the surface).
+- shear-aligned-4mm.msh: the sheet with the mesh lines of its central region along the
+  wrinkles (45 degrees): a structured parallelogram grid between the two 45-degree lines from
+  the bottom corners, unstructured quadrilaterals in the two end triangles; about 4 mm.
 - square-10mm.msh: the corner-loaded square of Wong & Pellegrino's second experiment, a
   500 x 500 mm sheet whose corners are cut at 45 degrees (20 mm along each side) where the
   corner loads act; about 10 mm quadrilaterals. Groups: "c1" ... "c4" (the cut edges at
@@ -87,6 +90,36 @@ def unstructured(name: str, size: float) -> None:
     gmsh.model.remove()
 
 
+def aligned(name: str, size: float) -> None:
+    """The sheet with its central region meshed along the wrinkles: the parallelogram
+    (0, 0), (LX - LY, 0), (LX, LY), (LY, LY) as a structured grid of parallelograms whose edges
+    run along x and at 45 degrees (the crests' direction), the two end triangles as
+    unstructured quadrilaterals conforming to it."""
+    gmsh.model.add(name)
+    occ = gmsh.model.occ
+    p = [occ.addPoint(x, y, 0) for x, y in ((0, 0), (LX - LY, 0), (LX, 0), (LX, LY), (LY, LY), (0, LY))]
+    line = lambda a, b: occ.addLine(p[a], p[b])
+    bottom_left, bottom_right, right, top_right, top_left, left = line(0, 1), line(1, 2), line(2, 3), line(3, 4), line(4, 5), line(5, 0)
+    diagonal_left, diagonal_right = line(0, 4), line(1, 3)
+    middle = occ.addPlaneSurface([occ.addCurveLoop([bottom_left, diagonal_right, top_right, -diagonal_left])])
+    end_left = occ.addPlaneSurface([occ.addCurveLoop([diagonal_left, top_left, left])])
+    end_right = occ.addPlaneSurface([occ.addCurveLoop([bottom_right, right, -diagonal_right])])
+    occ.synchronize()
+    # The structured part: n along x, m along the 45-degree sides (before the subdivision).
+    n, m = round((LX - LY) / (2 * size)), round(LY * math.sqrt(2) / (2 * size))
+    for c, k in ((bottom_left, n), (top_right, n), (diagonal_left, m), (diagonal_right, m)):
+        gmsh.model.mesh.setTransfiniteCurve(c, k + 1)
+    gmsh.model.mesh.setTransfiniteSurface(middle, cornerTags=[p[0], p[1], p[3], p[4]])
+    quadrilaterals(size)
+    gmsh.model.mesh.generate(2)
+    gmsh.model.addPhysicalGroup(1, [bottom_left, bottom_right], name="bottom")
+    gmsh.model.addPhysicalGroup(1, [top_right, top_left], name="top")
+    gmsh.model.addPhysicalGroup(2, [middle, end_left, end_right], name="sheet")
+    gmsh.option.setNumber("Mesh.Binary", 0)
+    gmsh.write(os.path.join(HERE, name + ".msh"))
+    gmsh.model.remove()
+
+
 def corner_square(name: str, size: float, side: float = 500.0, cut: float = 20.0) -> None:
     gmsh.model.add(name)
     occ = gmsh.model.occ
@@ -149,6 +182,7 @@ if __name__ == "__main__":
     structured("shear-10mm", 38, 13)
     structured("shear-10mm-binary", 38, 13, binary=True)
     unstructured("shear-unstructured-4mm", 4.0)
+    aligned("shear-aligned-4mm", 4.0)
     corner_square("square-10mm", 10.0)
     scordelis_lo("scordelis-lo-16", 16)
     gmsh.finalize()
