@@ -338,9 +338,19 @@ impl Params {
         self.entries.iter().all(|(d, v)| *v == d.default_in(self.scene) || (d.relevant)(self))
     }
 
-    /// Labels of the non-default labelled parameters (reports: `hybrid + line search`).
-    pub fn labels(&self) -> Vec<&'static str> {
-        self.entries.iter().filter(|(d, v)| *v != d.default_in(self.scene)).filter_map(|(d, _)| d.label).collect()
+    /// Labels of the non-default labelled parameters (reports: `hybrid + line search`; a
+    /// choice with its value: `hybrid + relaxation fire`).
+    pub fn labels(&self) -> Vec<String> {
+        self.entries
+            .iter()
+            .filter(|(d, v)| *v != d.default_in(self.scene))
+            .filter_map(|(d, v)| {
+                d.label.map(|l| match v {
+                    Value::Text(t) => format!("{l} {t}"),
+                    _ => l.to_string(),
+                })
+            })
+            .collect()
     }
 }
 

@@ -7,8 +7,10 @@ use std::path::Path;
 
 /// Version of the per-case and combined summary schema, in the column `schema_version`.
 /// 1: wrinkle 0.2.0 and before (no such column); 2: the parameter registry (0.3.0); 3: the
-/// tension field's in-plane columns and issue 9's wrinkle metrics (0.4.0).
-pub const SCHEMA_VERSION: u64 = 3;
+/// tension field's in-plane columns and issue 9's wrinkle metrics (0.4.0); 4: load paths,
+/// prestrain, weight and density, mesh files' load factor, the Cerda–Mahadevan wavelength
+/// (0.6.0).
+pub const SCHEMA_VERSION: u64 = 4;
 
 fn encode_err(path: &Path, e: impl std::fmt::Display) -> OutputError {
     OutputError::Encode { path: path.to_path_buf(), message: e.to_string() }

@@ -195,7 +195,7 @@ impl SolverSettings {
             method,
             r_tol: p.f64(&R_TOL),
             u_tol: p.f64(&U_TOL),
-            hybrid: HybridSettings { r_tol_initial: p.f64(&R_TOL_INITIAL), u_tol_initial: p.f64(&U_TOL_INITIAL), alpha: p.f64(&ALPHA), beta: p.f64(&BETA), step, ..d.hybrid },
+            hybrid: HybridSettings { r_tol_initial: p.f64(&R_TOL_INITIAL), u_tol_initial: p.f64(&U_TOL_INITIAL), alpha: p.f64(&ALPHA), beta: p.f64(&BETA), step, relaxation: relaxation_of(p), ..d.hybrid },
             budget: Budget { max_steps: p.usize(&MAX_STEPS), max_iterations: p.usize(&NR_MAX_ITER), max_wall_s: p.f64(&MAX_WALL_S) },
             history_stride: p.usize(&HISTORY_STRIDE),
             snapshot_stride: p.usize(&VTU_STRIDE),
@@ -322,6 +322,28 @@ pub static LINE_SEARCH: ParamDef = ParamDef {
     ..METHOD
 };
 
+/// The relaxations the hybrid may pair with its Newton phases, by study name.
+const RELAXATIONS: [(&str, Damping); 3] = [("kinetic", Damping::Kinetic), ("adaptive", Damping::Adaptive), ("fire", Damping::Fire)];
+
+fn relaxation_of(p: &Params) -> Damping {
+    let name = p.text(&RELAXATION);
+    RELAXATIONS.iter().find(|(n, _)| *n == name).map_or(Damping::Kinetic, |(_, d)| *d)
+}
+
+/// The hybrid's DR phases (issue 10, item 4: the hybrid composed of any relaxation and either
+/// Newton step; kinetic as in the paper).
+pub static RELAXATION: ParamDef = ParamDef {
+    key: "relaxation",
+    column: Some("relaxation"),
+    kind: Kind::Choice(&["kinetic", "adaptive", "fire"]),
+    doc: "hybrid: the damping of its DR phases, kinetic (the paper's), adaptive or fire",
+    in_id: InId::IfNotDefault,
+    default: |_| Value::Text("kinetic"),
+    relevant: |p| p.text(&METHOD) == Method::Hybrid.name(),
+    label: Some("relaxation"),
+    ..METHOD
+};
+
 /// Wall-clock limit per case.
 pub static MAX_WALL_S: ParamDef = ParamDef {
     key: "max_wall_s",
@@ -360,4 +382,4 @@ pub static VTU_STRIDE: ParamDef = ParamDef {
 };
 
 /// The `[solver]` parameters, in registry order (and `[output] vtu_stride`).
-pub static PARAMS: &[&ParamDef] = &[&METHOD, &ALPHA, &BETA, &R_TOL_INITIAL, &U_TOL_INITIAL, &R_TOL, &U_TOL, &NR_MAX_ITER, &MAX_STEPS, &LINE_SEARCH, &MAX_WALL_S, &HISTORY_STRIDE, &VTU_STRIDE];
+pub static PARAMS: &[&ParamDef] = &[&METHOD, &ALPHA, &BETA, &R_TOL_INITIAL, &U_TOL_INITIAL, &R_TOL, &U_TOL, &NR_MAX_ITER, &MAX_STEPS, &LINE_SEARCH, &MAX_WALL_S, &HISTORY_STRIDE, &VTU_STRIDE, &RELAXATION];

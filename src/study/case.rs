@@ -94,6 +94,9 @@ pub struct CaseMetrics {
     pub membrane_energy_mJ: Option<f64>,
     /// Bending part of the strain energy, mJ (membranes).
     pub bending_energy_mJ: Option<f64>,
+    /// Cerda & Mahadevan's (2003) wavelength of the stretched sheet, λ = (2π L t)^½ /
+    /// (3(1−ν²)γ)^¼, L = lx, γ = δ/lx, mm: a scaling law to take ratios against (tension).
+    pub cerda_mahadevan_mm: Option<f64>,
 }
 
 impl CaseMetrics {
@@ -137,6 +140,7 @@ impl CaseMetrics {
             edge_reaction_N: None,
             membrane_energy_mJ: None,
             bending_energy_mJ: None,
+            cerda_mahadevan_mm: None,
         }
     }
 
@@ -181,6 +185,7 @@ impl CaseMetrics {
             ("edge_reaction_N", Cell::F64(self.edge_reaction_N)),
             ("membrane_energy_mJ", Cell::F64(self.membrane_energy_mJ)),
             ("bending_energy_mJ", Cell::F64(self.bending_energy_mJ)),
+            ("cerda_mahadevan_mm", Cell::F64(self.cerda_mahadevan_mm)),
         ]
     }
 }
@@ -509,6 +514,10 @@ fn measure(params: &crate::param::Params, model: &Model, state: &State, probe: &
             }
             sheet_metrics(model, state, &stresses, row);
             in_plane_metrics(model, &stresses, (*nx, *ny, *lx, *ly), *line, row);
+            if params.scene == SceneKind::Tension {
+                let (t, nu, strain) = (model.section.thickness, model.section.material.poisson_ratio, crate::scene::load(params) / lx);
+                row.cerda_mahadevan_mm = (strain > 0.0).then(|| (2.0 * std::f64::consts::PI * lx * t).sqrt() / (3.0 * (1.0 - nu * nu) * strain).powf(0.25));
+            }
         }
         Probe::Mesh { a, b, bounds } if finite => {
             let z: Vec<f64> = (0..model.mesh.n_nodes()).map(|n| state.position(model, n)[2]).collect();

@@ -516,7 +516,12 @@ impl Study {
         // A non-default value that no case can use (e.g. a line search without the hybrid)
         // would silently vanish from the grid: an error instead.
         let cases = grid.expand(&base, None);
-        for (def, values, span) in &given {
+        // Name the dependent key: a key's relevance depends on keys declared before it (the
+        // line search and the relaxation on the method), so the last one in registry order.
+        let position = |d: &ParamDef| registry.iter().position(|r| std::ptr::eq(*r, d)).unwrap_or(0);
+        let mut by_dependence: Vec<&(&'static ParamDef, Vec<Value>, std::ops::Range<usize>)> = given.iter().collect();
+        by_dependence.sort_by_key(|(d, _, _)| std::cmp::Reverse(position(d)));
+        for (def, values, span) in by_dependence {
             let default = base.value(def);
             if values.iter().any(|v| *v != default) && def.scope == Scope::Case && !cases.iter().any(|k| k.params.value(def) != default) {
                 return Err(c.err(&def.dotted(), span.clone(), format!("no case of this study can use it, so no case is left ({})", def.doc)));

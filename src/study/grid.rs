@@ -65,7 +65,7 @@ impl Case {
     /// The method as shown in reports, with the non-default labelled options
     /// (`hybrid + line search`).
     pub fn method_label(&self) -> String {
-        std::iter::once(self.solver.method.name()).chain(self.params.labels()).collect::<Vec<_>>().join(" + ")
+        std::iter::once(self.solver.method.name().to_string()).chain(self.params.labels()).collect::<Vec<_>>().join(" + ")
     }
 
     /// `key=value` pairs in canonical order: the scene, for a mesh file the hashes of its

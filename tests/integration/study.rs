@@ -69,6 +69,8 @@ fn bad_input_is_refused_naming_the_key_and_the_line() {
         ("[solver]\nmax_wall_s = 0.0\n", "a zero time limit", &["test.toml:4", "solver.max_wall_s"]),
         ("[load]\npath = []\n", "an empty path", &["test.toml:4", "load.path", "no level"]),
         ("[output]\nvtu_stride = 10\n", "vtu_stride without vtu", &["test.toml:4", "output.vtu_stride", "vtu = true"]),
+        ("[solver]\nrelaxation = \"viscous\"\n", "an unknown relaxation", &["test.toml:4", "solver.relaxation", "kinetic"]),
+        ("[solver]\nmethod = \"ptc\"\nrelaxation = \"fire\"\n", "a relaxation without the hybrid", &["test.toml:5", "solver.relaxation", "no case"]),
         ("[load]\npath = [1.0, \"two\"]\n", "a path with a word", &["test.toml:4", "load.path", "a number as a level"]),
         ("[load]\npath = 3.0\n", "a path that is no list", &["test.toml:4", "load.path", "a list of numbers"]),
         ("[load]\npath = [1.0, nan]\n", "a non-finite level", &["test.toml:4", "load.path", "level 2"]),
@@ -493,3 +495,15 @@ fn the_scordelis_lo_roof_from_a_mesh_file_matches_the_benchmark_and_the_built_in
 /// Two quadrilaterals (2 x 1 mm) in MSH 4.1: the named lines "left" (x = 0) and "right"
 /// (x = 2) and the surface "sheet".
 const STRIP_MSH: &str = "$MeshFormat\n4.1 0 8\n$EndMeshFormat\n$PhysicalNames\n3\n1 1 \"left\"\n1 3 \"right\"\n2 2 \"sheet\"\n$EndPhysicalNames\n$Entities\n0 2 1 0\n5 0 0 0 0 1 0 1 1 0\n6 2 0 0 2 1 0 1 3 0\n9 0 0 0 2 1 0 1 2 0\n$EndEntities\n$Nodes\n1 6 1 6\n2 9 0 6\n1\n2\n3\n4\n5\n6\n0 0 0\n1 0 0\n2 0 0\n0 1 0\n1 1 0\n2 1 0\n$EndNodes\n$Elements\n3 4 1 4\n1 5 1 1\n1 1 4\n1 6 1 1\n4 3 6\n2 9 3 2\n2 1 2 5 4\n3 2 3 6 5\n$EndElements\n";
+
+#[test]
+fn the_stretched_sheet_reports_cerda_and_mahadevans_wavelength() {
+    // Issue 9 quotes λ = (2πLt)^½ / (3(1−ν²)γ)^¼ = 11.9 mm for the paper's stretched sheet
+    // (L = 380, t = 0.025, ν = 0.3, γ = 25/380); the sheared sheet has no such column.
+    let text = |scene: &str| format!("name = \"cm\"\nscene = \"{scene}\"\n[mesh]\nnx = 19\nny = 10\n[solver]\nmethod = \"kinetic\"\nmax_steps = 10\n[output]\nfields = false\n");
+    let (r, _) = wrinkle::study::case::run_case(&parse(&text("tension")).unwrap().cases()[0], None);
+    let cm = r.metrics.cerda_mahadevan_mm.unwrap();
+    assert!((cm - 11.9).abs() < 0.05, "{cm} mm");
+    let (r, _) = wrinkle::study::case::run_case(&parse(&text("shear")).unwrap().cases()[0], None);
+    assert_eq!(r.metrics.cerda_mahadevan_mm, None);
+}

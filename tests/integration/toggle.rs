@@ -13,15 +13,23 @@ fn settings(method: Method) -> SolverSettings {
 
 #[test]
 fn before_and_after_the_snap_all_dr_methods_agree_on_a_stable_equilibrium() {
+    use wrinkle::solver::dr::Damping;
     let t = Toggle::default().build().unwrap();
+    // The hybrid also with the other relaxations in its DR phases (`[solver] relaxation`).
+    let with = |d: Damping| {
+        let mut s = settings(Method::Hybrid);
+        s.hybrid.relaxation = d;
+        (format!("hybrid + {d:?}"), s)
+    };
+    let runs = [("hybrid".to_string(), settings(Method::Hybrid)), ("kinetic".into(), settings(Method::Kinetic)), ("adaptive".into(), settings(Method::Adaptive)), with(Damping::Adaptive), with(Damping::Fire)];
     for p in [300.0, 800.0] {
         let mut w = Vec::new();
-        for m in [Method::Hybrid, Method::Kinetic, Method::Adaptive] {
+        for (m, st) in &runs {
             let mut s = State::reference(&t.model);
-            let r = solve(&t.model, &settings(m), &mut s, p).unwrap();
+            let r = solve(&t.model, st, &mut s, p).unwrap();
             assert_eq!(r.outcome, Outcome::Converged, "{m} at {p} N");
             assert_eq!(r.final_inertia.map(|i| i.negative), Some(0), "{m} at {p} N: final tangent must be positive definite");
-            w.push((m, t.apex_deflection(&s)));
+            w.push((m.clone(), t.apex_deflection(&s)));
         }
         eprintln!("P = {p} N: {w:?}");
         let w0 = w[0].1;
