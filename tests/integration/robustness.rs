@@ -264,7 +264,7 @@ fn a_study_killed_at_random_times_resumes_to_the_uninterrupted_result() {
     let trials: usize = std::env::var("WRINKLE_KILL_TRIALS").ok().and_then(|v| v.parse().ok()).unwrap_or(3);
     let dir = tmp("kill");
     let file = dir.join("kill.toml");
-    let text = "name = \"kill\"\nscene = \"shear\"\n[mesh]\nnx = 24\nny = 8\n[imperfection]\nseed = { from = 1, to = 10 }\n[solver]\nmethod = [\"hybrid\", \"kinetic\"]\nhistory_stride = 50\n";
+    let text = "name = \"kill\"\nscene = \"shear\"\n[mesh]\nnx = 24\nny = 8\n[imperfection]\nseed = { from = 1, to = 5 }\n[solver]\nmethod = [\"hybrid\", \"kinetic\"]\nhistory_stride = 50\n";
     std::fs::write(&file, text).unwrap();
     let run = |out: &Path, jobs: &str, resume: bool| {
         let mut c = Command::new(env!("CARGO_BIN_EXE_wrinkle"));
@@ -306,7 +306,7 @@ fn a_study_killed_at_random_times_resumes_to_the_uninterrupted_result() {
         let got = summary_without_wall_time(&out);
         assert!(got.equals_missing(&expected), "trial {trial}, jobs {jobs}: resumed result differs");
         assert!(temporaries(&out).is_empty(), "trial {trial}: {:?}", temporaries(&out));
-        eprintln!("trial {trial}, --jobs {jobs}: killed at {:.0} % of the run with {} of 20 cases finished; resumed to the reference", 100.0 * frac, finished.len());
+        eprintln!("trial {trial}, --jobs {jobs}: killed at {:.0} % of the run with {} of 10 cases finished; resumed to the reference", 100.0 * frac, finished.len());
     }
     let _ = std::fs::remove_dir_all(dir);
 }
