@@ -164,11 +164,7 @@ impl Checker<'_> {
                 }
                 let mut levels = Vec::with_capacity(items.len());
                 for x in items {
-                    let number = match x.get_ref() {
-                        DeValue::Float(f) => f.as_str().replace('_', "").parse::<f64>().ok(),
-                        DeValue::Integer(i) => i64::from_str_radix(i.as_str(), i.radix()).ok().map(|n| n as f64),
-                        other => return Err(self.err(&key, x.span(), format!("expected a number as a level, found {}", article(other.type_str())))),
-                    };
+                    let number = toml_number(x.get_ref()).ok_or_else(|| self.err(&key, x.span(), format!("expected a number as a level, found {}", article(x.get_ref().type_str()))))?;
                     levels.push(number.ok_or_else(|| self.err(&key, x.span(), "an unreadable number"))?);
                 }
                 Ok(Value::levels(levels))
@@ -261,11 +257,7 @@ impl Checker<'_> {
             }
         };
         let number = |key: &str, v: &Spanned<DeValue>| -> Result<f64, StudyError> {
-            let x = match v.get_ref() {
-                DeValue::Float(f) => f.as_str().replace('_', "").parse::<f64>().ok(),
-                DeValue::Integer(i) => i64::from_str_radix(i.as_str(), i.radix()).ok().map(|n| n as f64),
-                other => return Err(self.err(key, v.span(), format!("expected a number, found {}", article(other.type_str())))),
-            };
+            let x = toml_number(v.get_ref()).ok_or_else(|| self.err(key, v.span(), format!("expected a number, found {}", article(v.get_ref().type_str()))))?;
             x.filter(|x| x.is_finite()).ok_or_else(|| self.err(key, v.span(), "must be a finite number"))
         };
         // Errors about the supports as a whole point at the first [[support]].
@@ -353,6 +345,15 @@ impl Checker<'_> {
         let scene = MeshScene { hash: super::grid::fnv1a_bytes(&bytes), file, mesh, supports, forces };
         scene.check().map_err(|e| self.err("support", support_span, format!("{}: {e}", scene.file.display())))?;
         Ok(scene)
+    }
+}
+
+/// A TOML float or integer as f64: None when it is neither, Some(None) when unreadable.
+fn toml_number(v: &DeValue) -> Option<Option<f64>> {
+    match v {
+        DeValue::Float(f) => Some(f.as_str().replace('_', "").parse::<f64>().ok()),
+        DeValue::Integer(i) => Some(i64::from_str_radix(i.as_str(), i.radix()).ok().map(|n| n as f64)),
+        _ => None,
     }
 }
 

@@ -176,6 +176,20 @@ fn unit_of(column: &str) -> String {
     suffixes.iter().find(|(s, _)| column.ends_with(s)).map_or("1", |(_, u)| u).to_string()
 }
 
+/// A ParaView series of one case: `vtu/<id>/<file>.vtu` per (time, file, name, state,
+/// stresses) and `vtu/<id>.<extension>` listing them.
+fn write_series<'a>(out: &Path, id: &str, extension: &str, model: &crate::model::Model, entries: impl Iterator<Item = (f64, String, String, &'a crate::model::state::State, &'a [crate::post::wrinkles::ElementStress])>) -> Result<(), OutputError> {
+    let dir = out.join("vtu").join(id);
+    std::fs::create_dir_all(&dir).map_err(|e| OutputError::Io { path: dir.clone(), message: e.to_string() })?;
+    let mut series = Vec::new();
+    for (time, file, name, state, stresses) in entries {
+        let rel = format!("{id}/{file}.vtu");
+        crate::output::vtu::write_case(&out.join("vtu").join(&rel), model, state, stresses)?;
+        series.push((time, rel, name));
+    }
+    crate::output::vtu::write_pvd(&out.join("vtu").join(format!("{id}.{extension}")), &series)
+}
+
 /// Write one finished case: fields, history, then the summary (the completion marker).
 fn write_case(study: &Study, out: &Path, case: &Case, result: &mut CaseResult) -> Result<(), OutputError> {
     let id = &case.id;
@@ -202,31 +216,17 @@ fn write_case(study: &Study, out: &Path, case: &Case, result: &mut CaseResult) -
         }
         if study.output.vtu {
             // vtu/<case_id>/level_<k>.vtu and vtu/<case_id>.pvd, the levels as a series.
-            let dir = out.join("vtu").join(id);
-            std::fs::create_dir_all(&dir).map_err(|e| OutputError::Io { path: dir.clone(), message: e.to_string() })?;
-            let mut series = Vec::new();
-            for (k, l) in result.path.iter().enumerate() {
-                let rel = format!("{id}/level_{k}.vtu");
-                crate::output::vtu::write_case(&out.join("vtu").join(&rel), model, &l.state, &l.stresses)?;
-                // ParaView orders a series by time: the level index (the load may go back).
-                series.push((k as f64, rel, format!("level {k}: {:?}", l.load)));
-            }
-            crate::output::vtu::write_pvd(&out.join("vtu").join(format!("{id}.pvd")), &series)?;
+            // ParaView orders a series by time: the level index (the load may go back).
+            let levels = result.path.iter().enumerate().map(|(k, l)| (k as f64, format!("level_{k}"), format!("level {k}: {:?}", l.load), &l.state, l.stresses.as_slice()));
+            write_series(out, id, "pvd", model, levels)?;
         }
         let mut p = parquet::frame(&super::case::path_records(case, &result.path)).map_err(|e| OutputError::Encode { path: path_file(out, id), message: e.to_string() })?;
         parquet::write(&path_file(out, id), &mut p)?;
     }
     if let (true, false, Some((model, _, _))) = (study.output.vtu, result.snapshots.is_empty(), &result.fields) {
         // vtu/<case_id>/step_<n>.vtu and vtu/<case_id>.steps.pvd: the solve as a series.
-        let dir = out.join("vtu").join(id);
-        std::fs::create_dir_all(&dir).map_err(|e| OutputError::Io { path: dir.clone(), message: e.to_string() })?;
-        let mut series = Vec::new();
-        for (step, state, stresses) in &result.snapshots {
-            let rel = format!("{id}/step_{step}.vtu");
-            crate::output::vtu::write_case(&out.join("vtu").join(&rel), model, state, stresses)?;
-            series.push((*step as f64, rel, format!("step {step}")));
-        }
-        crate::output::vtu::write_pvd(&out.join("vtu").join(format!("{id}.steps.pvd")), &series)?;
+        let steps = result.snapshots.iter().map(|(step, state, stresses)| (*step as f64, format!("step_{step}"), format!("step {step}"), state, stresses.as_slice()));
+        write_series(out, id, "steps.pvd", model, steps)?;
     }
     if study.output.history {
         let mut h = parquet::history_frame(&result.history).map_err(|e| OutputError::Encode { path: history_file(out, id), message: e.to_string() })?;
