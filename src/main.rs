@@ -1,6 +1,7 @@
 //! `wrinkle` command line: parse → validated request → run → exit code (design.md §5.1).
 
 use clap::{Parser, Subcommand};
+use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use wrinkle::study::{self, RunOptions, Shard, Study};
@@ -82,16 +83,21 @@ fn main() -> ExitCode {
     match Cli::parse().command {
         Command::Verify { csv } => {
             let rows = wrinkle::verify::run_all();
-            print!("{}", wrinkle::verify::render(&rows, csv));
+            // A closed pipe (`wrinkle verify | head`) ends the output, not the process by a panic.
+            let _ = write!(std::io::stdout().lock(), "{}", wrinkle::verify::render(&rows, csv));
             if rows.iter().filter(|r| r.counts()).all(|r| r.pass()) { ExitCode::SUCCESS } else { ExitCode::FAILURE }
         }
         Command::Cases { study } => match Study::load(&study) {
             Err(e) => fail(e),
             Ok(s) => {
                 let cases = s.cases();
+                let mut out = std::io::stdout().lock();
                 for c in &cases {
                     let params: Vec<String> = c.parameters().iter().map(|(k, v)| format!("{k}={v}")).collect();
-                    println!("{}\t{}", c.id, params.join(" "));
+                    // A closed pipe (`wrinkle cases s.toml | head`) ends the listing quietly.
+                    if writeln!(out, "{}\t{}", c.id, params.join(" ")).is_err() {
+                        return ExitCode::SUCCESS;
+                    }
                 }
                 eprintln!("{} cases", cases.len());
                 ExitCode::SUCCESS

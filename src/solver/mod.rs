@@ -8,6 +8,7 @@
 //! two. Adding a method is one file and one arm of [`Method`] and [`solve`].
 
 pub mod criteria;
+pub mod descent;
 pub mod dr;
 pub mod executor;
 pub mod hybrid;
@@ -15,8 +16,10 @@ pub mod linear;
 pub mod newton;
 pub mod problem;
 pub mod ptc;
+pub mod quasi_newton;
 pub mod report;
 pub mod settings;
+pub mod trust_region;
 
 pub use executor::{Executor, Stop};
 pub use linear::{FactorError, Inertia, SparseLdlt};
@@ -64,6 +67,8 @@ pub fn solve(model: &Model, settings: &SolverSettings, state: &mut State, load_f
         Method::Newton => load_control(settings, &mut ev, state, &mut exec),
         Method::Fire => relax(&mut ev, &mut DynamicRelaxation::new(model, Damping::Fire, settings.mass), final_tol, state, &mut exec),
         Method::Ptc => ptc::solve(&mut ev, settings.r_tol, settings.mass.safety, settings.budget.max_steps, state, &mut exec),
+        Method::Lbfgs => quasi_newton::solve(&mut ev, settings.r_tol, settings.mass.safety, settings.budget.max_steps, state, &mut exec),
+        Method::TrustRegion => trust_region::solve(&mut ev, settings.r_tol, settings.mass.safety, settings.budget.max_steps, state, &mut exec),
     }
     if exec.report.converged() && exec.report.final_inertia.is_none() {
         let a = ev.tangent(state);

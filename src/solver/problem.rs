@@ -230,6 +230,23 @@ impl<P: Problem> Counted<P> {
         &self.k
     }
 
+    /// y = K x with the last assembled tangent (its upper triangle holds both halves).
+    pub fn tangent_times(&self, x: &[f64]) -> Vec<f64> {
+        let (asm, k) = (self.problem.pattern(), &self.k);
+        let (cp, ri) = (asm.col_ptr(), asm.row_idx());
+        let mut y = vec![0.0; x.len()];
+        for c in 0..asm.n() {
+            for p in cp[c]..cp[c + 1] {
+                let row = ri[p];
+                y[row] += k[p] * x[c];
+                if row != c {
+                    y[c] += k[p] * x[row];
+                }
+            }
+        }
+        y
+    }
+
     /// Δu = K⁻¹ r with the last factorization (r is kept).
     pub fn newton_increment(&mut self) -> &[f64] {
         self.du.copy_from_slice(&self.r);

@@ -14,6 +14,7 @@
 //! ρ > 0.25 and keep it otherwise. An indefinite shifted matrix rejects (Δτ /4). The prototype
 //! of issue 10 (Δτ ×2 on every decrease, /4 on rejection) took 153 steps at 95 × 32.
 
+use super::descent::tangent_iteration;
 use super::executor::Executor;
 use super::problem::{Counted, Problem};
 use super::report::Outcome;
@@ -34,17 +35,7 @@ pub fn solve<P: Problem>(ev: &mut Counted<P>, r_tol: f64, mass_safety: f64, max_
     let mut mass = vec![0.0; ev.r().len()];
     let mut rejections = 0;
     loop {
-        if let Err(stop) = exec.check_clock() {
-            exec.report.outcome = stop.into();
-            return;
-        }
-        let a = ev.tangent(state);
-        exec.report.residual = a.residual;
-        exec.report.strain_energy = a.energy;
-        if !a.is_finite() {
-            exec.report.outcome = Outcome::Diverged;
-            return;
-        }
+        let Some(a) = tangent_iteration(ev, state, exec) else { return };
         if a.residual <= r_tol {
             exec.report.outcome = Outcome::Converged;
             return;

@@ -22,12 +22,18 @@ pub enum Method {
     Ptc,
     /// FIRE 2.0 on DR's fictitious mass (`dr::Damping::Fire`): no factorization.
     Fire,
+    /// L-BFGS on Π preconditioned by PTC's shifted LDLᵀ, kept for many steps, with escapes
+    /// along negative curvature (`quasi_newton` module).
+    Lbfgs,
+    /// Newton on Π in a trust region of the fictitious mass's norm, with steps of negative
+    /// curvature where the inertia shows negative pivots (`trust_region` module).
+    TrustRegion,
 }
 
 impl Method {
     /// All methods, in a stable order.
-    pub const ALL: [Method; 6] = [Method::Hybrid, Method::Kinetic, Method::Adaptive, Method::Newton, Method::Ptc, Method::Fire];
-    const NAMES: &'static [&'static str] = &["hybrid", "kinetic", "adaptive", "newton", "ptc", "fire"];
+    pub const ALL: [Method; 8] = [Method::Hybrid, Method::Kinetic, Method::Adaptive, Method::Newton, Method::Ptc, Method::Fire, Method::Lbfgs, Method::TrustRegion];
+    const NAMES: &'static [&'static str] = &["hybrid", "kinetic", "adaptive", "newton", "ptc", "fire", "lbfgs", "trust_region"];
 
     /// The method's name in study files and outputs.
     pub fn name(self) -> &'static str {
@@ -48,7 +54,7 @@ impl std::fmt::Display for Method {
 
 /// An unknown method name.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("unknown method '{0}' (expected one of: hybrid, kinetic, adaptive, newton, ptc, fire)")]
+#[error("unknown method '{0}' (expected one of: hybrid, kinetic, adaptive, newton, ptc, fire, lbfgs, trust_region)")]
 pub struct UnknownMethod(pub String);
 
 impl std::str::FromStr for Method {
@@ -221,7 +227,7 @@ pub static METHOD: ParamDef = ParamDef {
     column: Some("method"),
     kind: Kind::Choice(Method::NAMES),
     unit: "",
-    doc: "hybrid (the paper's improved DR), kinetic or adaptive DR, plain Newton, ptc (pseudo-transient continuation) or fire (FIRE 2.0)",
+    doc: "hybrid (the paper's improved DR), kinetic or adaptive DR, plain Newton, ptc (pseudo-transient continuation), fire (FIRE 2.0), lbfgs (L-BFGS preconditioned by the shifted LDLᵀ) or trust_region (trust-region Newton with negative curvature)",
     in_id: InId::Always,
     scope: Scope::Case,
     axis: None,

@@ -9,8 +9,8 @@ use wrinkle::verify::hinged_roof;
 fn every_method_reports_an_exhausted_budget_or_a_non_finite_state() {
     let t = Toggle::default().build().unwrap();
     for m in Method::ALL {
-        // PTC solves the toggle at 700 N in tens of steps: give it 3.
-        let steps = if m == Method::Ptc { 3 } else { 50 };
+        // PTC, L-BFGS and the trust region solve the toggle at 700 N in tens of steps: give them 3.
+        let steps = if matches!(m, Method::Ptc | Method::Lbfgs | Method::TrustRegion) { 3 } else { 50 };
         let st = SolverSettings { method: m, budget: Budget { max_steps: steps, max_iterations: 2, ..Budget::default() }, hybrid: HybridSettings { r_tol_initial: 1e-5, u_tol_initial: 1e-5, ..HybridSettings::default() }, ..Default::default() };
         let mut s = State::reference(&t.model);
         let r = solve(&t.model, &st, &mut s, 700.0).unwrap();
@@ -31,9 +31,10 @@ fn dr_and_the_hybrid_reach_the_stable_far_branch_of_the_hinged_roof() {
     // Sze, Liu & Lo (2004) §3.8, h = 12.7: at P/Pmax = 1.0835, −W_C = 29.37 (2 %); quarter 8 × 8.
     let (lf, reference) = hinged_roof::far_branch_reference().unwrap();
     let (model, centre) = hinged_roof::model(8).unwrap();
-    // PTC descends the potential through positive definite shifted steps, so from the
-    // reference it too must end on the stable far branch.
-    for m in [Method::Hybrid, Method::Kinetic, Method::Adaptive, Method::Ptc, Method::Fire] {
+    // PTC, L-BFGS and the trust region descend the potential (positive definite shifted steps,
+    // a line search or a ratio test on Π), so from the reference they too must end on the
+    // stable far branch.
+    for m in [Method::Hybrid, Method::Kinetic, Method::Adaptive, Method::Ptc, Method::Fire, Method::Lbfgs, Method::TrustRegion] {
         let st = SolverSettings { method: m, hybrid: HybridSettings { r_tol_initial: 1e-5, u_tol_initial: 1e-5, ..HybridSettings::default() }, ..Default::default() };
         let mut s = State::reference(&model);
         let r = solve(&model, &st, &mut s, lf).unwrap();

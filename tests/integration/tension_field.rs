@@ -109,9 +109,9 @@ fn a_compressed_sheet_carries_no_load() {
 #[test]
 fn every_method_reaches_the_same_tension_field() {
     // The tension field has one stable state: DR (with its mass from the elastic bound of the
-    // tangent), the hybrid, Newton and PTC must all find it.
+    // tangent), the hybrid, Newton, PTC, L-BFGS and the trust region must all find it.
     let tf = Membrane { nx: 38, ny: 13, formulation: Formulation::MembraneTf, ..Membrane::shear() };
-    let energies: Vec<(Method, f64)> = [Method::Newton, Method::Ptc, Method::Hybrid, Method::Kinetic, Method::Adaptive]
+    let energies: Vec<(Method, f64)> = [Method::Newton, Method::Ptc, Method::Hybrid, Method::Kinetic, Method::Adaptive, Method::Lbfgs, Method::TrustRegion]
         .into_iter()
         .map(|m| (m, solve_membrane(&tf, m).2))
         .collect();

@@ -21,7 +21,8 @@ fn before_and_after_the_snap_all_dr_methods_agree_on_a_stable_equilibrium() {
         s.hybrid.relaxation = d;
         (format!("hybrid + {d:?}"), s)
     };
-    let runs = [("hybrid".to_string(), settings(Method::Hybrid)), ("kinetic".into(), settings(Method::Kinetic)), ("adaptive".into(), settings(Method::Adaptive)), with(Damping::Adaptive), with(Damping::Fire)];
+    // L-BFGS and the trust region descend Π to a stable state, so they must agree with DR too.
+    let runs = [("hybrid".to_string(), settings(Method::Hybrid)), ("kinetic".into(), settings(Method::Kinetic)), ("adaptive".into(), settings(Method::Adaptive)), with(Damping::Adaptive), with(Damping::Fire), ("lbfgs".into(), settings(Method::Lbfgs)), ("trust_region".into(), settings(Method::TrustRegion))];
     for p in [300.0, 800.0] {
         let mut w = Vec::new();
         for (m, st) in &runs {
@@ -136,4 +137,30 @@ fn an_iteration_cap_sends_the_hybrid_back_to_dr_with_tightened_tolerances() {
         assert!((sw.r_tol / expect.0 - 1.0).abs() < 1e-12 && (sw.u_tol / expect.1 - 1.0).abs() < 1e-12, "{sw:?} vs {expect:?}");
     }
     eprintln!("switches: {:?}", r.switches);
+}
+
+#[test]
+fn lbfgs_and_the_trust_region_leave_the_perfect_toggles_symmetric_saddle_for_a_stable_state() {
+    // At 620 N the perfect toggle's symmetric equilibrium, reached by symmetric load-controlled
+    // Newton, is a saddle (past the antisymmetric bifurcation, about 550 N). L-BFGS and the
+    // trust region start at R ≈ 0 there: only a step along the direction of negative curvature
+    // can move them, and they must end on a stable equilibrium (no negative pivot) of lower
+    // potential Π = W − PᵀU.
+    use wrinkle::assembly::external_work;
+    let t = Toggle::default().build().unwrap();
+    let load = 620.0;
+    let mut saddle = State::reference(&t.model);
+    let r = solve(&t.model, &SolverSettings { load_steps: 31, ..settings(Method::Newton) }, &mut saddle, load).unwrap();
+    assert!(r.converged(), "symmetric Newton: {}", r.outcome);
+    assert!(r.final_inertia.is_some_and(|i| i.negative >= 1), "the symmetric state is a saddle: {:?}", r.final_inertia);
+    let saddle_potential = r.strain_energy - external_work(&t.model, &saddle, load);
+    for m in [Method::Lbfgs, Method::TrustRegion] {
+        let mut s = saddle.clone();
+        let q = solve(&t.model, &settings(m), &mut s, load).unwrap();
+        let potential = q.strain_energy - external_work(&t.model, &s, load);
+        eprintln!("saddle: apex {:.4} mm, Π {saddle_potential:.6}; {m}: {} apex {:.4} mm, Π {potential:.6}, {:?}, {} steps", t.apex_deflection(&saddle), q.outcome, t.apex_deflection(&s), q.final_inertia, q.nr_iterations);
+        assert!(q.converged() && q.residual <= 1e-10, "{m}: {} at R = {}", q.outcome, q.residual);
+        assert_eq!(q.final_inertia.map(|i| i.negative), Some(0), "{m}: stable end state");
+        assert!(potential < saddle_potential - 1e-6 * saddle_potential.abs(), "{m}: Π fell: {potential} against {saddle_potential}");
+    }
 }

@@ -1,0 +1,141 @@
+//! Pieces shared by the methods that descend the total potential Π = W − λFᵀu with shifted
+//! factorizations (`quasi_newton`, `trust_region`): trial states, the positive definite shift
+//! K + M/Δτ (PTC's, `ptc` module), and the direction of K's lowest eigenvalue.
+
+use super::executor::Executor;
+use super::problem::{Counted, Evaluation, Problem};
+use super::report::Outcome;
+use crate::model::state::State;
+
+/// Indefinite shifts in a row before a method gives up (Δτ has then shrunk by 4⁶⁰).
+pub const MAX_REJECTIONS: usize = 60;
+/// Inverse iterations for the direction of the lowest eigenvalue, at least and at most.
+const INVERSE_ITERATIONS: usize = 30;
+const MAX_INVERSE_ITERATIONS: usize = 300;
+
+/// The start of an iteration of a method that assembles the tangent at every step (PTC, the
+/// trust region): the wall clock, then K, r, R and W at the state, R and W into the report.
+/// None, with the outcome set, when the clock has run out or the evaluation is not finite.
+pub fn tangent_iteration<P: Problem>(ev: &mut Counted<P>, state: &State, exec: &mut Executor) -> Option<Evaluation> {
+    if let Err(stop) = exec.check_clock() {
+        exec.report.outcome = stop.into();
+        return None;
+    }
+    let a = ev.tangent(state);
+    exec.report.residual = a.residual;
+    exec.report.strain_energy = a.energy;
+    if !a.is_finite() {
+        exec.report.outcome = Outcome::Diverged;
+        return None;
+    }
+    Some(a)
+}
+
+/// The first length t of a step along a direction z (‖z‖_M = 1) of negative curvature
+/// λ = zᵀKz < 0: the one whose predicted decrease ½|λ|t² is 1e-6 of |Π|; a search or the ratio
+/// test then sizes it.
+pub fn curvature_length(lambda: f64, potential: f64) -> f64 {
+    (2e-6 * potential.abs().max(f64::MIN_POSITIVE) / -lambda).sqrt()
+}
+
+/// aᵀb.
+pub fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// ‖x‖_M = (Σ Mᵢ xᵢ²)^½, the norm of DR's fictitious mass.
+pub fn mass_norm(mass: &[f64], x: &[f64]) -> f64 {
+    x.iter().zip(mass).map(|(x, m)| m * x * x).sum::<f64>().sqrt()
+}
+
+/// A trial state: the state moved by t·p, its potential (∞ if not finite), R and W.
+pub struct Trial {
+    /// The moved state.
+    pub state: State,
+    /// Π at it.
+    pub potential: f64,
+    /// R at it.
+    pub residual: f64,
+    /// W at it.
+    pub energy: f64,
+}
+
+/// Evaluate the state moved by t·p (one residual evaluation; the workspace's r is the trial's).
+pub fn trial<P: Problem>(ev: &mut Counted<P>, state: &State, p: &[f64], t: f64) -> Trial {
+    let mut s = state.clone();
+    s.apply_increment(ev.model(), p, t);
+    let a = ev.residual(&s);
+    let potential = if s.is_finite() && a.is_finite() { ev.potential(&s, a.energy) } else { f64::INFINITY };
+    Trial { state: s, potential, residual: a.residual, energy: a.energy }
+}
+
+/// Factorize K + σM (K the last assembled tangent) and take the shift off again; true when the
+/// shifted matrix is positive definite.
+pub fn definite<P: Problem>(ev: &mut Counted<P>, mass: &[f64], sigma: f64) -> bool {
+    ev.shift_diagonal(mass, sigma);
+    let f = ev.factorize();
+    ev.shift_diagonal(mass, -sigma);
+    matches!(f, Ok(i) if i.negative == 0)
+}
+
+/// Tangent at the state, M from it (Gerschgorin, `Counted::gerschgorin_mass`) and the LDLᵀ of
+/// K + M/Δτ, Δτ quartered until it is positive definite; false when no shift is.
+pub fn factorize_shifted<P: Problem>(ev: &mut Counted<P>, state: &State, mass: &mut [f64], mass_safety: f64, dtau: &mut f64) -> bool {
+    let a = ev.tangent(state);
+    if !a.is_finite() {
+        return false;
+    }
+    ev.gerschgorin_mass(mass_safety, mass);
+    for _ in 0..MAX_REJECTIONS {
+        if definite(ev, mass, 1.0 / *dtau) {
+            return true;
+        }
+        *dtau /= 4.0;
+    }
+    false
+}
+
+/// The direction x (‖x‖_M = 1) of the lowest eigenvalue of K x = λ M x, K the last assembled
+/// tangent, by inverse iteration x ← (K + σM)⁻¹ M x with the smallest positive definite shift
+/// of the form σ₀·4ᵏ: the dominant eigenvalue of (K + σM)⁻¹M is 1/(λ_min + σ), and the closer σ
+/// to −λ_min, the faster it separates. Returns σ (its factorization is left in the workspace)
+/// and x; None when no shift is positive definite. A fixed start vector keeps it reproducible.
+pub fn lowest_mode<P: Problem>(ev: &mut Counted<P>, mass: &[f64], sigma0: f64) -> Option<(f64, Vec<f64>)> {
+    let mut sigma = sigma0;
+    let mut last_definite = None;
+    for _ in 0..MAX_REJECTIONS {
+        if definite(ev, mass, sigma) {
+            last_definite = Some(sigma);
+            sigma /= 4.0;
+        } else if last_definite.is_some() {
+            break;
+        } else {
+            sigma *= 4.0;
+        }
+        // Four decades below a definite shift is close enough to 0 for the iteration.
+        if last_definite.is_some_and(|s| s > sigma * 1e4) {
+            break;
+        }
+    }
+    let sigma = last_definite?;
+    if !definite(ev, mass, sigma) {
+        return None;
+    }
+    let n = mass.len();
+    let mut x: Vec<f64> = (0..n).map(|i| 1.0 + ((i * 7919) % 104729) as f64 / 104729.0).collect();
+    // The caller knows K has a negative eigenvalue: iterate until the Rayleigh quotient xᵀKx
+    // shows it (a slowly separating mode), at most MAX_INVERSE_ITERATIONS solves.
+    for k in 0..MAX_INVERSE_ITERATIONS {
+        let mx: Vec<f64> = x.iter().zip(mass).map(|(x, m)| x * m).collect();
+        x = ev.solve_with(&mx).to_vec();
+        let norm = mass_norm(mass, &x);
+        if !(norm > 0.0 && norm.is_finite()) {
+            return None;
+        }
+        x.iter_mut().for_each(|x| *x /= norm);
+        if k + 1 >= INVERSE_ITERATIONS && dot(&x, &ev.tangent_times(&x)) < 0.0 {
+            break;
+        }
+    }
+    Some((sigma, x))
+}

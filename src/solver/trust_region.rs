@@ -1,0 +1,248 @@
+//! Method `trust_region`: Newton on the total potential Π with a trust region in the norm of
+//! DR's fictitious mass, ‖p‖_M = (Σ Mᵢ pᵢ²)^½ (Moré & Sorensen 1983; Conn, Gould & Toint 2000,
+//! ch. 7). Each step minimises the quadratic model m(p) = −rᵀp + ½ pᵀKp over ‖p‖_M ≤ Δ with
+//! the exact LDLᵀ: the solution is p = (K + σM)⁻¹ r with K + σM positive semi-definite, σ ≥ 0,
+//! and σ(‖p‖_M − Δ) = 0. The inertia of each factorization says whether σ is above −λ_min
+//! (no negative pivot); σ is found by Moré–Sorensen's Newton iteration on 1/‖p(σ)‖ − 1/Δ,
+//! safeguarded by the bracket the inertia and the lengths give, warm-started from the last
+//! step's σ and accepted once ‖p‖_M is within [0.8, 1.25]Δ (a loose band: every iteration is a
+//! factorization). Where p stays short of Δ as σ approaches −λ_min (the hard case, and every
+//! saddle where r ≈ 0), the step is completed along the lowest eigenvector
+//! (`descent::lowest_mode`): a step of negative curvature.
+//!
+//! Acceptance by the ratio ρ = ΔΠ / Δm of the actual to the predicted change (pᵀKp by one
+//! product with K): ρ > η = 0.01 accepts; ρ < 0.25 shrinks Δ to ¼‖p‖_M, ρ > 0.75 on the boundary
+//! doubles it. A rejected step shrinks Δ and solves the subproblem again with the same tangent.
+//! At R ≤ r_tol the tangent is factorized unshifted: with no negative pivot the solve ends;
+//! otherwise it goes on from the saddle by a step of negative curvature. So, as PTC, it can come
+//! to rest only at a stable equilibrium (or report a saddle when no step lowers Π).
+
+use super::descent::{self, curvature_length, definite, dot, lowest_mode, mass_norm, tangent_iteration, trial};
+use super::executor::Executor;
+use super::problem::{Counted, Problem};
+use super::report::Outcome;
+use crate::model::state::State;
+
+/// ‖p‖_M within these multiples of Δ solves the subproblem.
+const BAND: (f64, f64) = (0.5, 1.5);
+/// Growth of Δ after a very successful step on the boundary.
+const GROWTH: f64 = 2.0;
+/// Acceptance threshold of ρ.
+const ETA: f64 = 0.01;
+/// Positive definite factorizations of one subproblem before its last step is taken.
+const MAX_SUBPROBLEM: usize = 8;
+/// Rejected steps in a row before the solve gives up.
+const MAX_REJECTIONS: usize = 40;
+/// The first shift σ (PTC's first Δτ = 1); the first step's length becomes the first Δ.
+const INITIAL_SHIFT: f64 = 1.0;
+/// A shift below this is taken as 0 (Newton's step is tried).
+const NEWTON_SHIFT: f64 = 1e-12;
+
+/// A solved subproblem: the step, its M-norm and the model's change m(p).
+struct Step {
+    p: Vec<f64>,
+    norm: f64,
+    predicted: f64,
+}
+
+/// Run the trust-region Newton from `state` to a stable equilibrium with R ≤ r_tol; accepted
+/// steps are counted as Newton iterations, bounded by `max_steps`.
+pub fn solve<P: Problem>(ev: &mut Counted<P>, r_tol: f64, mass_safety: f64, max_steps: usize, state: &mut State, exec: &mut Executor) {
+    state.apply_prescribed(ev.model(), ev.load_factor());
+    let mut mass = vec![0.0; ev.r().len()];
+    let mut radius: Option<f64> = None;
+    let mut sigma = INITIAL_SHIFT;
+    loop {
+        let Some(a) = tangent_iteration(ev, state, exec) else { return };
+        let mut saddle = None;
+        if a.residual <= r_tol {
+            match ev.factorize() {
+                Ok(i) if i.negative == 0 => {
+                    exec.report.final_inertia = Some(i);
+                    exec.report.outcome = Outcome::Converged;
+                    return;
+                }
+                Ok(i) => saddle = Some(i),
+                Err(_) => {
+                    exec.report.outcome = Outcome::Diverged;
+                    return;
+                }
+            }
+        }
+        if exec.report.nr_iterations >= max_steps {
+            exec.report.outcome = Outcome::StepBudget;
+            return;
+        }
+        ev.gerschgorin_mass(mass_safety, &mut mass);
+        let r = ev.r().to_vec();
+        let potential0 = ev.potential(state, a.energy);
+        let mut rejections = 0;
+        // At a saddle with R ≤ r_tol the model's minimiser is a step of negative curvature.
+        let mode = match saddle {
+            Some(i) => match lowest_mode(ev, &mass, sigma.max(NEWTON_SHIFT.sqrt())) {
+                Some((_, z)) => Some(z),
+                None => {
+                    exec.report.final_inertia = Some(i);
+                    exec.report.outcome = Outcome::Converged;
+                    return;
+                }
+            },
+            None => None,
+        };
+        loop {
+            let step = match &mode {
+                Some(z) => curvature_step(ev, &r, z, &mut radius, potential0),
+                None => subproblem(ev, &mass, &r, &mut radius, &mut sigma),
+            };
+            let Some(step) = step else {
+                match saddle {
+                    Some(i) => {
+                        exec.report.final_inertia = Some(i);
+                        exec.report.outcome = Outcome::Converged;
+                    }
+                    None => exec.report.outcome = Outcome::Diverged,
+                }
+                return;
+            };
+            let tr = trial(ev, state, &step.p, 1.0);
+            let actual = tr.potential - potential0;
+            let rho = if step.predicted < 0.0 { actual / step.predicted } else { -1.0 };
+            let delta = radius.unwrap_or(step.norm);
+            if rho < 0.25 {
+                radius = Some(0.25 * step.norm);
+            } else if rho > 0.75 && step.norm >= 0.8 * delta {
+                radius = Some(GROWTH * delta);
+            }
+            let round_off = actual.is_finite() && actual.abs() <= 1e-14 * potential0.abs().max(f64::MIN_POSITIVE) && a.residual <= 1e3 * r_tol && saddle.is_none();
+            if (rho > ETA && actual < 0.0 && tr.state.is_finite()) || round_off {
+                let u = ev.displacement_measure(&step.p, &tr.state);
+                *state = tr.state;
+                // Warm start for the next radius: Moré–Sorensen's update of σ towards it with
+                // this step's factorization (one solve, no factorization).
+                if let (Some(next_radius), true) = (radius, sigma > 0.0) {
+                    let mp: Vec<f64> = step.p.iter().zip(&mass).map(|(p, m)| p * m).collect();
+                    let d = dot(&mp, ev.solve_with(&mp));
+                    if d > 0.0 {
+                        let next = sigma + (step.norm / next_radius - 1.0) * step.norm * step.norm / d;
+                        sigma = if next < NEWTON_SHIFT { 0.0 } else { next.min(4.0 * sigma) };
+                    }
+                }
+                exec.nr_iteration(tr.residual, u, state);
+                break;
+            }
+            rejections += 1;
+            if rejections >= MAX_REJECTIONS {
+                // No step lowers Π: at a saddle with R ≤ r_tol, report it; else give up.
+                if let Some(i) = saddle {
+                    exec.report.final_inertia = Some(i);
+                    exec.report.outcome = Outcome::Converged;
+                } else {
+                    exec.report.outcome = Outcome::Diverged;
+                }
+                return;
+            }
+        }
+    }
+}
+
+/// Solve min m(p), ‖p‖_M ≤ Δ approximately (module note); `radius` None takes the first
+/// positive definite step and its length as Δ. The workspace's tangent is K at the state.
+fn subproblem<P: Problem>(ev: &mut Counted<P>, mass: &[f64], r: &[f64], radius: &mut Option<f64>, sigma: &mut f64) -> Option<Step> {
+    let model_change = |ev: &Counted<P>, p: &[f64]| -dot(r, p) + 0.5 * dot(p, &ev.tangent_times(p));
+    // σ bracket: below `lo` K + σM is indefinite (or ‖p‖ too long), above `hi` ‖p‖ is too short.
+    let (mut lo, mut hi) = (0.0f64, f64::INFINITY);
+    let mut indefinite_at = 0.0f64;
+    let mut s = if *sigma < NEWTON_SHIFT { 0.0 } else { *sigma };
+    let mut best: Option<(f64, Vec<f64>, f64)> = None;
+    let mut solves = 0;
+    // Indefinite shifts cost a factorization each but are bounded separately: σ grows ×4 per
+    // try until it passes −λ_min.
+    for _ in 0..MAX_SUBPROBLEM + descent::MAX_REJECTIONS {
+        if solves == MAX_SUBPROBLEM {
+            break;
+        }
+        if !definite(ev, mass, s) {
+            indefinite_at = indefinite_at.max(s);
+            lo = lo.max(s);
+            s = if hi.is_finite() { 0.5 * (lo + hi) } else { (4.0 * s).max(NEWTON_SHIFT.sqrt()) };
+            continue;
+        }
+        solves += 1;
+        let p = ev.solve_with(r).to_vec();
+        let n = mass_norm(mass, &p);
+        let Some(delta) = *radius else {
+            *radius = Some(n);
+            *sigma = s;
+            let predicted = model_change(ev, &p);
+            return Some(Step { p, norm: n, predicted });
+        };
+        best = Some((s, p.clone(), n));
+        let interior_newton = s == 0.0 && n <= delta;
+        if interior_newton || (n >= BAND.0 * delta && n <= BAND.1 * delta) {
+            *sigma = s;
+            let predicted = model_change(ev, &p);
+            return Some(Step { p, norm: n, predicted });
+        }
+        if n > delta {
+            lo = lo.max(s);
+        } else {
+            hi = hi.min(s);
+        }
+        if n < delta && (s == 0.0 || (indefinite_at > 0.0 && s <= 2.0 * indefinite_at)) {
+            // Short even with σ next to −λ_min (or r ≈ 0 at a saddle): the hard case.
+            if indefinite_at > 0.0 || s > 0.0 {
+                return hard_case(ev, mass, p, n, delta, s, sigma, &model_change);
+            }
+        }
+        // Moré–Sorensen: σ⁺ = σ + (‖p‖/Δ − 1)‖p‖²/(pᵀM(K + σM)⁻¹Mp), kept inside the bracket.
+        let mp: Vec<f64> = p.iter().zip(mass).map(|(p, m)| p * m).collect();
+        let q = ev.solve_with(&mp).to_vec();
+        let d = dot(&mp, &q);
+        let mut next = if d > 0.0 { s + (n / delta - 1.0) * n * n / d } else { f64::NAN };
+        if !(next > lo && next < hi) {
+            next = if hi.is_finite() { 0.5 * (lo + hi) } else { 4.0 * s.max(NEWTON_SHIFT.sqrt()) };
+        }
+        s = if next < NEWTON_SHIFT { 0.0 } else { next };
+    }
+    // Out of factorizations: the last positive definite step, refactorized for nothing else.
+    let (s, p, n) = best?;
+    *sigma = s;
+    let predicted = model_change(ev, &p);
+    Some(Step { p, norm: n, predicted })
+}
+
+/// At a saddle where r ≈ 0: p = ±Δz along the lowest eigenvector z (‖z‖_M = 1, Rayleigh
+/// quotient λ = zᵀKz < 0), the sign with rᵀp ≥ 0. Without a radius yet, Δ is
+/// `descent::curvature_length`; the ratio test then sizes it. None when z has no negative
+/// curvature.
+fn curvature_step<P: Problem>(ev: &mut Counted<P>, r: &[f64], z: &[f64], radius: &mut Option<f64>, potential: f64) -> Option<Step> {
+    let lambda = dot(z, &ev.tangent_times(z));
+    if !(lambda < 0.0) {
+        return None;
+    }
+    let delta = *radius.get_or_insert_with(|| curvature_length(lambda, potential));
+    let sign = if dot(r, z) >= 0.0 { 1.0 } else { -1.0 };
+    let p: Vec<f64> = z.iter().map(|z| sign * delta * z).collect();
+    let predicted = -dot(r, &p) + 0.5 * lambda * delta * delta;
+    Some(Step { p, norm: delta, predicted })
+}
+
+/// The hard case: p + τz on the boundary ‖p + τz‖_M = Δ, z the lowest eigenvector (‖z‖_M = 1),
+/// with the root τ of the lower model value.
+#[allow(clippy::too_many_arguments)]
+fn hard_case<P: Problem>(ev: &mut Counted<P>, mass: &[f64], p: Vec<f64>, n: f64, delta: f64, s: f64, sigma: &mut f64, model_change: &dyn Fn(&Counted<P>, &[f64]) -> f64) -> Option<Step> {
+    let (s_mode, z) = lowest_mode(ev, mass, s.max(NEWTON_SHIFT.sqrt()))?;
+    *sigma = s.max(s_mode);
+    let b: f64 = p.iter().zip(&z).zip(mass).map(|((p, z), m)| p * m * z).sum();
+    let disc = (b * b - (n * n - delta * delta)).max(0.0).sqrt();
+    let candidates = [-b + disc, -b - disc];
+    let mut best: Option<Step> = None;
+    for tau in candidates {
+        let q: Vec<f64> = p.iter().zip(&z).map(|(p, z)| p + tau * z).collect();
+        let predicted = model_change(ev, &q);
+        if best.as_ref().is_none_or(|b| predicted < b.predicted) {
+            best = Some(Step { norm: mass_norm(mass, &q), p: q, predicted });
+        }
+    }
+    best
+}
