@@ -83,3 +83,15 @@ mod tests {
         assert_eq!(sample([]).mean, None);
     }
 }
+
+/// The median of the finite values (the mean of the middle two for an even count); None for
+/// none.
+pub fn median(values: impl IntoIterator<Item = f64>) -> Option<f64> {
+    let mut v: Vec<f64> = values.into_iter().filter(|x| x.is_finite()).collect();
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    let m = v.len() / 2;
+    Some(if v.len() % 2 == 1 { v[m] } else { 0.5 * (v[m - 1] + v[m]) })
+}

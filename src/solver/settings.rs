@@ -232,7 +232,9 @@ pub static METHOD: ParamDef = ParamDef {
     scope: Scope::Case,
     axis: None,
     range: false,
-    default: |_| Value::Text(Method::Hybrid.name()),
+    // The race winner (issue 10, item 7; README "Every method with the sheared sheet's
+    // default element"): stable on every raced case, energy at or below kinetic DR's.
+    default: |_| Value::Text(Method::Lbfgs.name()),
     check: checks::any,
     applies: checks::every_scene,
     relevant: checks::always,

@@ -31,6 +31,8 @@ struct Row {
     dr_steps: u64,
     nr_iterations: u64,
     residual_evals: u64,
+    factorizations: u64,
+    n_dofs: u64,
     wall_s: f64,
     max_abs_w_mm: Option<f64>,
     wrinkle_count: Option<u64>,
@@ -67,6 +69,7 @@ fn read_rows(path: &Path) -> Result<BTreeMap<String, Row>, StudyError> {
     let get = |c: &Option<Float64Chunked>, i: usize| c.as_ref().and_then(|c| c.get(i));
     let (wf, angle, tension, shear, wl_est, amp_est) = (fo("wrinkled_fraction")?, fo("wrinkle_angle_deg")?, fo("wrinkle_tension_N_per_mm")?, fo("central_shear_N_per_mm")?, fo("wavelength_estimate_mm")?, fo("amplitude_estimate_mm")?);
     let outcome = df.column("outcome").map_err(e)?.str().map_err(e)?.clone();
+    let (fact, dofs) = (u("factorizations")?, u("n_dofs")?);
     let (dr, nr, ev, wall, maxw, count, wl, en, neg, apex) = (
         u("dr_steps")?,
         u("nr_iterations")?,
@@ -89,6 +92,8 @@ fn read_rows(path: &Path) -> Result<BTreeMap<String, Row>, StudyError> {
                 dr_steps: dr.get(i).unwrap_or(0),
                 nr_iterations: nr.get(i).unwrap_or(0),
                 residual_evals: ev.get(i).unwrap_or(0),
+                factorizations: fact.get(i).unwrap_or(0),
+                n_dofs: dofs.get(i).unwrap_or(0),
                 wall_s: wall.get(i).unwrap_or(f64::NAN),
                 max_abs_w_mm: maxw.get(i),
                 wrinkle_count: count.get(i),
@@ -299,6 +304,7 @@ pub fn write_report(out: &Path) -> Result<(), StudyError> {
     }
 
     models_side_by_side(&mut md, &done, &rows);
+    race(&mut md, &plots, &done, &rows, &mut figures)?;
     monte_carlo(&mut md, out, &plots, &done, &mut figures)?;
     load_path(&mut md, out, &plots, &done, &mut figures)?;
 
@@ -432,6 +438,80 @@ pub fn write_report(out: &Path) -> Result<(), StudyError> {
         }
     }
     crate::output::atomic_write_text(&out.join("report.md"), &md)?;
+    Ok(())
+}
+
+/// Issue 10's race: with more than one method, per problem (cases equal but for method and
+/// seed) and method, how many cases ended on a stable equilibrium (converged, no negative
+/// pivot), the medians over the seeds of wall time, residual evaluations and factorizations,
+/// the median wall time over kinetic DR's of the same seed, and the largest relative energy
+/// difference from kinetic DR's state; figures of the three costs (stable cases only) against
+/// the number of DOFs.
+fn race(md: &mut String, plots: &Path, done: &[&Case], rows: &BTreeMap<String, Row>, figures: &mut Vec<String>) -> Result<(), StudyError> {
+    use crate::post::statistics::median;
+    use crate::solver::Method;
+    let methods: Vec<String> = done.iter().map(|c| c.method_label()).collect::<std::collections::BTreeSet<_>>().into_iter().collect();
+    if methods.len() < 2 {
+        return Ok(());
+    }
+    let seed_col = crate::scene::imperfection::SEED.column.unwrap_or("seed");
+    let exclude: Vec<&str> = method_columns().into_iter().chain(std::iter::once(seed_col)).collect();
+    let mut problems: BTreeMap<String, Vec<&Case>> = BTreeMap::new();
+    for c in done {
+        problems.entry(group_key(c, &exclude)).or_default().push(c);
+    }
+    let vary: Vec<&str> = varying(done).into_iter().filter(|k| !exclude.contains(k)).collect();
+    let stable = |r: &Row| r.outcome == "converged" && r.negative_pivots == Some(0);
+    let _ = writeln!(md, "\n## Race\n");
+    let _ = writeln!(md, "Per problem (cases equal but for method and seed) and method: stable = converged with no negative pivot; medians over the seeds; kinetic/x = kinetic DR's wall time over the method's, per seed; ΔE = the largest (E − E_kinetic)/E_kinetic over the seeds (negative: a lower state than kinetic DR's).\n");
+    let _ = writeln!(md, "| problem | method | cases (stable) | wall (s) | kinetic/x | residual evals | factorizations | ΔE vs kinetic |\n|---|---|---|---|---|---|---|---|");
+    // method → (DOFs, median) of the stable cases, per cost.
+    let mut curves: [BTreeMap<String, Vec<(f64, f64)>>; 3] = Default::default();
+    for (key, members) in &problems {
+        let label = members.first().map_or(key.clone(), |c| label_of(c, &vary));
+        let seed = |c: &Case| c.params.u64(&crate::scene::imperfection::SEED);
+        let kinetic: BTreeMap<u64, &Row> = members.iter().filter(|c| c.solver.method == Method::Kinetic && c.params.labels().is_empty()).map(|c| (seed(c), &rows[&c.id])).collect();
+        for m in &methods {
+            let cases: Vec<&&Case> = members.iter().filter(|c| &c.method_label() == m).collect();
+            if cases.is_empty() {
+                continue;
+            }
+            let rs: Vec<&Row> = cases.iter().map(|c| &rows[&c.id]).collect();
+            let n_stable = rs.iter().filter(|r| stable(r)).count();
+            let ratio = median(cases.iter().filter_map(|c| kinetic.get(&seed(c)).map(|k| k.wall_s / rows[&c.id].wall_s)));
+            let de = cases
+                .iter()
+                .filter_map(|c| Some((rows[&c.id].strain_energy_mj? - kinetic.get(&seed(c))?.strain_energy_mj?) / kinetic.get(&seed(c))?.strain_energy_mj?.abs()))
+                .fold(None, |a: Option<f64>, x| Some(a.map_or(x, |a| a.max(x))));
+            let costs = [median(rs.iter().map(|r| r.wall_s)), median(rs.iter().map(|r| r.residual_evals as f64)), median(rs.iter().map(|r| r.factorizations as f64))];
+            let fmt = |v: Option<f64>, p: usize| v.map_or("–".to_string(), |x| format!("{x:.p$}"));
+            let _ = writeln!(md, "| {label} | {m} | {} ({n_stable}) | {} | {} | {} | {} | {} |", rs.len(), fmt(costs[0], 2), fmt(ratio, 2), fmt(costs[1], 0), fmt(costs[2], 0), de.map_or("–".to_string(), |d| format!("{d:.1e}")));
+            let stable_rows: Vec<&&Row> = rs.iter().filter(|r| stable(r)).collect();
+            if let Some(dofs) = median(stable_rows.iter().map(|r| r.n_dofs as f64)) {
+                let values = [median(stable_rows.iter().map(|r| r.wall_s)), median(stable_rows.iter().map(|r| r.residual_evals as f64)), median(stable_rows.iter().map(|r| r.factorizations.max(1) as f64))];
+                for (curve, v) in curves.iter_mut().zip(values) {
+                    if let Some(v) = v {
+                        curve.entry(m.clone()).or_default().push((dofs, v));
+                    }
+                }
+            }
+        }
+    }
+    let names = [("race_wall.png", "wall time to a stable equilibrium (median over seeds)", "wall time (s)"), ("race_residual_evals.png", "residual evaluations to a stable equilibrium", "residual evaluations"), ("race_factorizations.png", "factorizations to a stable equilibrium", "factorizations")];
+    for ((name, title, y_label), curve) in names.into_iter().zip(curves) {
+        if curve.is_empty() {
+            continue;
+        }
+        let series: Vec<Series> = curve
+            .into_iter()
+            .map(|(label, mut points)| {
+                points.sort_by(|a, b| a.0.total_cmp(&b.0));
+                Series { label, points, markers: true, line: true }
+            })
+            .collect();
+        line_chart(&plots.join(name), &Axes { title, x_label: "free DOFs", y_label, log_x: true, log_y: true }, &series)?;
+        figures.push(name.to_string());
+    }
     Ok(())
 }
 

@@ -6,8 +6,8 @@
 //! In 0.5.0 the sheared sheet's default element became `mitc4_rm` (issue 9): the studies measured
 //! with MITC4 name `kind = "mitc4"` and keep their ids; `quickstart` and `ci-smoke` take the
 //! new default, solve a different model, and got new ids (`element=mitc4_rm` enters them).
-//! In 0.7.0 `race-methods-shear` gained the methods `lbfgs` and `trust_region` (its earlier
-//! ids are kept), and `race-methods-tension`, `race-methods-toggle` and the `ensemble-mesh-*`
+//! In 0.7.0 `race-methods-shear` gained the methods `lbfgs` and `trust_region` and `quickstart`
+//! the method `lbfgs` (their earlier ids are kept), and `race-methods-tension`, `race-methods-toggle` and the `ensemble-mesh-*`
 //! studies were added (issues 9, 10).
 
 use std::collections::BTreeMap;
