@@ -124,7 +124,10 @@ pub fn lowest_mode<P: Problem>(ev: &mut Counted<P>, mass: &[f64], sigma0: f64) -
     let n = mass.len();
     let mut x: Vec<f64> = (0..n).map(|i| 1.0 + ((i * 7919) % 104729) as f64 / 104729.0).collect();
     // The caller knows K has a negative eigenvalue: iterate until the Rayleigh quotient xᵀKx
-    // shows it (a slowly separating mode), at most MAX_INVERSE_ITERATIONS solves.
+    // is negative and settled to 1e-3 (a barely negative quotient of a mode still mixed with
+    // positive ones gives a decrease of Π below its round-off), at most
+    // MAX_INVERSE_ITERATIONS solves.
+    let mut rayleigh = f64::INFINITY;
     for k in 0..MAX_INVERSE_ITERATIONS {
         let mx: Vec<f64> = x.iter().zip(mass).map(|(x, m)| x * m).collect();
         x = ev.solve_with(&mx).to_vec();
@@ -133,8 +136,12 @@ pub fn lowest_mode<P: Problem>(ev: &mut Counted<P>, mass: &[f64], sigma0: f64) -
             return None;
         }
         x.iter_mut().for_each(|x| *x /= norm);
-        if k + 1 >= INVERSE_ITERATIONS && dot(&x, &ev.tangent_times(&x)) < 0.0 {
-            break;
+        if k + 1 >= INVERSE_ITERATIONS {
+            let q = dot(&x, &ev.tangent_times(&x));
+            if q < 0.0 && (q - rayleigh).abs() <= 1e-3 * q.abs() {
+                break;
+            }
+            rayleigh = q;
         }
     }
     Some((sigma, x))
