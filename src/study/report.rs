@@ -417,17 +417,9 @@ pub fn write_report(out: &Path) -> Result<(), StudyError> {
                 evals.entry(c.method_label()).or_default().push((r.residual_evals as f64, err));
             }
         }
-        let to_series = |m: BTreeMap<String, Vec<(f64, f64)>>| -> Vec<Series> {
-            m.into_iter()
-                .map(|(label, mut pts)| {
-                    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-                    Series { label, points: pts, markers: true, line: true }
-                })
-                .collect()
-        };
         let (nw, ne) = (format!("speed_accuracy_wall_{}.png", short(key)), format!("speed_accuracy_evals_{}.png", short(key)));
-        line_chart(&plots.join(&nw), &Axes { title: "speed against accuracy (r_tol 1e-4 ... 1e-12)", x_label: "wall time (s)", y_label: "relative displacement error", log_x: true, log_y: true }, &to_series(wall))?;
-        line_chart(&plots.join(&ne), &Axes { title: "cost against accuracy (r_tol 1e-4 ... 1e-12)", x_label: "residual evaluations", y_label: "relative displacement error", log_x: true, log_y: true }, &to_series(evals))?;
+        line_chart(&plots.join(&nw), &Axes { title: "speed against accuracy (r_tol 1e-4 ... 1e-12)", x_label: "wall time (s)", y_label: "relative displacement error", log_x: true, log_y: true }, &series_by_label(wall))?;
+        line_chart(&plots.join(&ne), &Axes { title: "cost against accuracy (r_tol 1e-4 ... 1e-12)", x_label: "residual evaluations", y_label: "relative displacement error", log_x: true, log_y: true }, &series_by_label(evals))?;
         figures.push(nw);
         figures.push(ne);
     }
@@ -439,6 +431,17 @@ pub fn write_report(out: &Path) -> Result<(), StudyError> {
     }
     crate::output::atomic_write_text(&out.join("report.md"), &md)?;
     Ok(())
+}
+
+/// One line with markers per label, its points in order of x.
+fn series_by_label(by_label: BTreeMap<String, Vec<(f64, f64)>>) -> Vec<Series> {
+    by_label
+        .into_iter()
+        .map(|(label, mut points)| {
+            points.sort_by(|a, b| a.0.total_cmp(&b.0));
+            Series { label, points, markers: true, line: true }
+        })
+        .collect()
 }
 
 /// Issue 10's race: with more than one method, per problem (cases equal but for method and
@@ -502,14 +505,7 @@ fn race(md: &mut String, plots: &Path, done: &[&Case], rows: &BTreeMap<String, R
         if curve.is_empty() {
             continue;
         }
-        let series: Vec<Series> = curve
-            .into_iter()
-            .map(|(label, mut points)| {
-                points.sort_by(|a, b| a.0.total_cmp(&b.0));
-                Series { label, points, markers: true, line: true }
-            })
-            .collect();
-        line_chart(&plots.join(name), &Axes { title, x_label: "free DOFs", y_label, log_x: true, log_y: true }, &series)?;
+        line_chart(&plots.join(name), &Axes { title, x_label: "free DOFs", y_label, log_x: true, log_y: true }, &series_by_label(curve))?;
         figures.push(name.to_string());
     }
     Ok(())
