@@ -31,6 +31,7 @@ pub mod assembly;
 pub mod element;
 pub mod model;
 pub mod output;
+pub mod parallel;
 pub mod param;
 pub mod post;
 pub mod scene;

@@ -2,24 +2,25 @@
 //! model together with each element's scatter map; force and tangent assembly then allocate
 //! nothing.
 //!
-//! Threads inside one solve (opt-in, `set_threads`): elements are evaluated in batches, each
-//! batch split over the calling thread and the workers of the assembler's own rayon pool into
-//! a per-element buffer, and the buffer is then scattered
-//! by one thread in element order. The sums are therefore formed in exactly the sequential
-//! order: Q, K and W are bit-identical for any thread count, and so is every solve built on
-//! them.
+//! Threads inside one solve (opt-in, `set_threads`; `crate::parallel`): the elements are
+//! evaluated on the workers into a per-element buffer. The internal force is then gathered
+//! node by node, on the workers, each node's contributions added in element order; the
+//! tangent is scattered by one thread in element order, batch by batch. Either way every sum
+//! is formed in exactly the sequential order: Q, K and W are bit-identical for any thread
+//! count, and so is every solve built on them.
 
 use crate::element::mitc4::{Stiffness, ELEMENT_DOFS};
 use crate::element::ElementKinematics;
 use crate::model::dofs::{DOFS_PER_NODE, ROT1, ROT2};
 use crate::model::state::State;
 use crate::model::Model;
+use crate::parallel::{ranges, Workers, NODE_PIECE};
 use crate::vec3::dot;
 
 const NONE: u32 = u32::MAX;
 
-/// Elements per batch of a threaded internal-force evaluation (buffer: 21 values each).
-const FORCE_BATCH: usize = 8192;
+/// Elements per piece of a threaded element pass.
+const ELEMENT_PIECE: usize = 1024;
 /// Elements per batch of a threaded tangent evaluation (buffer: 421 values each).
 const TANGENT_BATCH: usize = 1024;
 /// Fewest elements per thread for which the helpers are used (see `threaded_pays`).
@@ -49,13 +50,12 @@ pub struct Assembler {
     /// global matrix), or NONE when either DOF is constrained or the pair falls in the lower
     /// triangle.
     scatter: Vec<[u32; ELEMENT_DOFS * ELEMENT_DOFS]>,
-    /// Threads evaluating elements (1: the calling thread alone).
-    threads: usize,
-    /// The `threads − 1` helper threads (None for one thread). The calling thread takes part
-    /// (`in_place_scope`), so it must not itself be a worker of another rayon pool with queued
-    /// jobs: it would run them while it waits. The study runner therefore solves cases on
-    /// plain threads when cases are threaded.
-    pool: Option<std::sync::Arc<rayon::ThreadPool>>,
+    /// Per node, its (element, corner) pairs in element order, as 4·element + corner
+    /// (`node_elements[node_ptr[n]..node_ptr[n + 1]]`): the threaded force gather.
+    node_ptr: Vec<usize>,
+    node_elements: Vec<u32>,
+    /// The threads of the solve (1: the calling thread alone).
+    workers: Workers,
     scratch: Scratch,
 }
 
@@ -109,24 +109,41 @@ impl Assembler {
                 map
             })
             .collect();
-        Assembler { n, col_ptr, row_idx, scatter, threads: 1, pool: None, scratch: Scratch::default() }
+        let mut node_ptr = vec![0usize; model.mesh.n_nodes() + 1];
+        for e in &model.elements {
+            for &n in &e.nodes {
+                node_ptr[n + 1] += 1;
+            }
+        }
+        for i in 0..model.mesh.n_nodes() {
+            node_ptr[i + 1] += node_ptr[i];
+        }
+        let mut fill = node_ptr.clone();
+        let mut node_elements = vec![0u32; node_ptr[model.mesh.n_nodes()]];
+        for (i, e) in model.elements.iter().enumerate() {
+            for (c, &n) in e.nodes.iter().enumerate() {
+                node_elements[fill[n]] = (4 * i + c) as u32;
+                fill[n] += 1;
+            }
+        }
+        Assembler { n, col_ptr, row_idx, scatter, node_ptr, node_elements, workers: Workers::default(), scratch: Scratch::default() }
     }
 
-    /// Evaluate elements on `threads` threads (≥ 1; results do not depend on it): the caller
-    /// and a pool of `threads − 1` helpers, started here once.
+    /// Evaluate on `threads` threads (≥ 1; results do not depend on it): the caller and a
+    /// pool of `threads − 1` helpers, started here once.
     pub fn set_threads(&mut self, threads: usize) -> Result<(), rayon::ThreadPoolBuildError> {
-        self.threads = threads.max(1);
-        self.pool = if self.threads > 1 {
-            Some(std::sync::Arc::new(rayon::ThreadPoolBuilder::new().num_threads(self.threads - 1).thread_name(|i| format!("wrinkle-element-{i}")).build()?))
-        } else {
-            None
-        };
+        self.workers = Workers::new(threads)?;
         Ok(())
     }
 
     /// Threads evaluating elements.
     pub fn threads(&self) -> usize {
-        self.threads
+        self.workers.threads()
+    }
+
+    /// The threads of the solve (also used for its nodal passes).
+    pub fn workers(&self) -> &Workers {
+        &self.workers
     }
 
     /// Number of equations.
@@ -152,10 +169,10 @@ impl Assembler {
     /// Internal force of every DOF (node-major, `n_nodes × 5`, constrained DOFs included so
     /// that reactions can be read) and the strain energy W (N·mm).
     pub fn internal_force(&self, model: &Model, state: &State, q_nodal: &mut [f64]) -> f64 {
-        q_nodal.fill(0.0);
         if self.threaded_pays(model) {
-            return self.threaded(model, state, FORCE_BATCH, FORCE_STRIDE, q_nodal, None);
+            return self.threaded_force(model, state, q_nodal);
         }
+        q_nodal.fill(0.0);
         let mut qe = [0.0; ELEMENT_DOFS];
         let mut energy = 0.0;
         for e in &model.elements {
@@ -177,7 +194,7 @@ impl Assembler {
         q_nodal.fill(0.0);
         k_values.fill(0.0);
         if self.threaded_pays(model) {
-            return self.threaded(model, state, TANGENT_BATCH, TANGENT_STRIDE, q_nodal, Some((k_values, kind)));
+            return self.threaded_tangent(model, state, q_nodal, k_values, kind);
         }
         let mut qe = [0.0; ELEMENT_DOFS];
         let mut ke = [[0.0; ELEMENT_DOFS]; ELEMENT_DOFS];
@@ -202,63 +219,76 @@ impl Assembler {
     /// work to a sleeping helper costs microseconds to tens of microseconds, a force pass over
     /// 1024 elements about 0.25 ms, so smaller models run on the calling thread alone.
     fn threaded_pays(&self, model: &Model) -> bool {
-        self.threads > 1 && model.elements.len() >= MIN_ELEMENTS_PER_THREAD * self.threads
+        self.threads() > 1 && model.elements.len() >= MIN_ELEMENTS_PER_THREAD * self.threads()
     }
 
-    /// The threaded evaluation of `internal_force` (k = None) or `tangent`: per batch, the
-    /// elements are split into `threads` contiguous ranges evaluated concurrently into the
-    /// scratch buffer (`stride` values per element: W, Q, then K row-major when wanted), then
-    /// scattered in element order.
-    fn threaded(&self, model: &Model, state: &State, batch: usize, stride: usize, q_nodal: &mut [f64], k_values: Option<(&mut [f64], Stiffness)>) -> f64 {
-        let (mut k_values, kind) = match k_values {
-            Some((k, kind)) => (Some(k), kind),
-            None => (None, Stiffness::Consistent),
-        };
-        let pool = self.pool.as_deref().expect("set_threads builds the pool for threads > 1");
+    /// The threaded `internal_force`: the elements on the workers (pieces of `ELEMENT_PIECE`)
+    /// into the buffer (W, Q per element), W summed in element order, then Q gathered node by
+    /// node on the workers, each node's contributions added in element order from zero,
+    /// exactly the order of the sequential scatter.
+    fn threaded_force(&self, model: &Model, state: &State, q_nodal: &mut [f64]) -> f64 {
         let mut buf = self.scratch.0.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
         let elements = &model.elements;
-        buf.resize(batch.min(elements.len()) * stride, 0.0);
-        let with_k = k_values.is_some();
-        let mut energy = 0.0;
-        for (b, block) in elements.chunks(batch).enumerate() {
-            let out = &mut buf[..block.len() * stride];
-            let per_thread = block.len().div_ceil(self.threads);
-            let evaluate = move |els: &[crate::element::mitc4::Mitc4], vals: &mut [f64]| {
-                let mut qe = [0.0; ELEMENT_DOFS];
-                let mut ke = [[0.0; ELEMENT_DOFS]; ELEMENT_DOFS];
-                for (e, v) in els.iter().zip(vals.chunks_mut(stride)) {
-                    let kin = ElementKinematics::gather(model, state, &e.nodes);
-                    v[0] = if with_k { e.tangent_of(&kin, &mut qe, &mut ke, kind) } else { e.internal_force(&kin, &mut qe) };
-                    v[1..=ELEMENT_DOFS].copy_from_slice(&qe);
-                    if with_k {
-                        for (i, row) in ke.iter().enumerate() {
-                            v[1 + ELEMENT_DOFS * (i + 1)..1 + ELEMENT_DOFS * (i + 2)].copy_from_slice(row);
-                        }
+        buf.resize(elements.len() * FORCE_STRIDE, 0.0);
+        let mut pieces: Vec<_> = ranges(elements.len(), ELEMENT_PIECE).zip(buf.chunks_mut(ELEMENT_PIECE * FORCE_STRIDE)).collect();
+        self.workers.each(&mut pieces, |(range, vals)| {
+            let mut qe = [0.0; ELEMENT_DOFS];
+            for (e, v) in elements[range.clone()].iter().zip(vals.chunks_mut(FORCE_STRIDE)) {
+                let kin = ElementKinematics::gather(model, state, &e.nodes);
+                v[0] = e.internal_force(&kin, &mut qe);
+                v[1..].copy_from_slice(&qe);
+            }
+        });
+        let buf = &*buf;
+        let energy = buf.chunks(FORCE_STRIDE).fold(0.0, |w, v| w + v[0]);
+        let mut nodal: Vec<_> = ranges(model.mesh.n_nodes(), NODE_PIECE).zip(q_nodal.chunks_mut(NODE_PIECE * DOFS_PER_NODE)).collect();
+        self.workers.each(&mut nodal, |(nodes, q)| {
+            for (n, qn) in nodes.clone().zip(q.chunks_mut(DOFS_PER_NODE)) {
+                qn.fill(0.0);
+                for &ec in &self.node_elements[self.node_ptr[n]..self.node_ptr[n + 1]] {
+                    let (e, c) = (ec as usize / 4, ec as usize % 4);
+                    let at = e * FORCE_STRIDE + 1 + c * DOFS_PER_NODE;
+                    for (a, b) in qn.iter_mut().zip(&buf[at..at + DOFS_PER_NODE]) {
+                        *a += b;
                     }
                 }
-            };
-            // The helpers take all ranges but the first, which the calling thread does.
-            let mut ranges = block.chunks(per_thread).zip(out.chunks_mut(per_thread * stride));
-            let first = ranges.next();
-            pool.in_place_scope(|scope| {
-                for (els, vals) in ranges {
-                    scope.spawn(move |_| evaluate(els, vals));
-                }
-                if let Some((els, vals)) = first {
-                    evaluate(els, vals);
+            }
+        });
+        energy
+    }
+
+    /// The threaded `tangent_of`: per batch of `TANGENT_BATCH` elements, the elements on the
+    /// workers into the scratch buffer (W, Q, then K row-major), then scattered by this thread
+    /// in element order.
+    fn threaded_tangent(&self, model: &Model, state: &State, q_nodal: &mut [f64], k_values: &mut [f64], kind: Stiffness) -> f64 {
+        let mut buf = self.scratch.0.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+        let elements = &model.elements;
+        buf.resize(TANGENT_BATCH.min(elements.len()) * TANGENT_STRIDE, 0.0);
+        let mut energy = 0.0;
+        for (b, block) in elements.chunks(TANGENT_BATCH).enumerate() {
+            let out = &mut buf[..block.len() * TANGENT_STRIDE];
+            let per_thread = block.len().div_ceil(self.threads());
+            let mut pieces: Vec<_> = block.chunks(per_thread).zip(out.chunks_mut(per_thread * TANGENT_STRIDE)).collect();
+            self.workers.each(&mut pieces, |(els, vals)| {
+                let mut qe = [0.0; ELEMENT_DOFS];
+                let mut ke = [[0.0; ELEMENT_DOFS]; ELEMENT_DOFS];
+                for (e, v) in els.iter().zip(vals.chunks_mut(TANGENT_STRIDE)) {
+                    let kin = ElementKinematics::gather(model, state, &e.nodes);
+                    v[0] = e.tangent_of(&kin, &mut qe, &mut ke, kind);
+                    v[1..=ELEMENT_DOFS].copy_from_slice(&qe);
+                    for (i, row) in ke.iter().enumerate() {
+                        v[1 + ELEMENT_DOFS * (i + 1)..1 + ELEMENT_DOFS * (i + 2)].copy_from_slice(row);
+                    }
                 }
             });
-            for (i, v) in out.chunks(stride).enumerate() {
-                let e = b * batch + i;
+            for (i, v) in out.chunks(TANGENT_STRIDE).enumerate() {
+                let e = b * TANGENT_BATCH + i;
                 energy += v[0];
                 let qe: &[f64; ELEMENT_DOFS] = v[1..=ELEMENT_DOFS].try_into().expect("stride holds Q");
                 scatter_vector(&elements[e].nodes, qe, q_nodal);
-                if let Some(k) = k_values.as_deref_mut() {
-                    let map = &self.scatter[e];
-                    for (ij, &p) in map.iter().enumerate() {
-                        if p != NONE {
-                            k[p as usize] += v[1 + ELEMENT_DOFS + ij];
-                        }
+                for (ij, &p) in self.scatter[e].iter().enumerate() {
+                    if p != NONE {
+                        k_values[p as usize] += v[1 + ELEMENT_DOFS + ij];
                     }
                 }
             }
@@ -307,19 +337,6 @@ pub fn gather_free(model: &Model, nodal: &[f64], free: &mut [f64]) {
             }
         }
     }
-}
-
-/// ‖·‖² of the constrained (fixed or prescribed) entries of a node-major vector.
-pub fn constrained_norm2(model: &Model, nodal: &[f64]) -> f64 {
-    let mut s = 0.0;
-    for n in 0..model.dofs.n_nodes() {
-        for k in 0..DOFS_PER_NODE {
-            if model.dofs.equation(n, k).is_none() {
-                s += nodal[n * DOFS_PER_NODE + k].powi(2);
-            }
-        }
-    }
-    s
 }
 
 #[cfg(test)]

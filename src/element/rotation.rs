@@ -52,12 +52,16 @@ impl Triad {
 /// Rodrigues: exp(θ̂) = I + (sin φ/φ) θ̂ + ((1 − cos φ)/φ²) θ̂², φ = |θ|.
 pub fn rotation_matrix(theta: V3) -> M3 {
     let phi2 = dot(theta, theta);
-    let (a, b) = if phi2 < 1e-12 {
-        // Taylor series keeps full precision for tiny increments.
-        (1.0 - phi2 / 6.0, 0.5 - phi2 / 24.0)
+    let (a, b) = if phi2 < 2.5e-5 {
+        // Taylor series: full precision for small increments (the first omitted terms,
+        // φ⁶/5040 and φ⁶/40320, are below 4e-18 here) and no sin/cos for a DR step's
+        // rotations (issue 10, item 5: the triad update was a tenth of a step at 1 mm).
+        (1.0 - phi2 / 6.0 * (1.0 - phi2 / 20.0), 0.5 - phi2 / 24.0 * (1.0 - phi2 / 30.0))
     } else {
+        // 1 − cos φ = 2 sin²(φ/2), free of cancellation; sin φ = 2 sin(φ/2) cos(φ/2).
         let phi = phi2.sqrt();
-        (phi.sin() / phi, (1.0 - phi.cos()) / phi2)
+        let (h, c) = (0.5 * phi).sin_cos();
+        (2.0 * h * c / phi, 2.0 * h * h / phi2)
     };
     identity_plus(a, b, theta)
 }
@@ -107,6 +111,23 @@ fn mat_mul(a: &M3, b: &M3) -> M3 {
 mod tests {
     use super::*;
     use crate::vec3::{mat_vec, norm, sub};
+
+    #[test]
+    fn the_series_for_small_rotations_is_exp_to_round_off() {
+        // Reference coefficients without cancellation, each a few ulp from exact: sin φ/φ and
+        // (1 − cos φ)/φ² = 2 sin²(φ/2)/φ², up to the series' bound φ² < 2.5e-5.
+        for phi in [1e-7, 1e-4, 2e-3, 4.99e-3] {
+            let theta = scale(phi, normalize([0.3, -0.8, 0.5]));
+            let h = (0.5 * phi).sin();
+            let exact = identity_plus(phi.sin() / phi, 2.0 * h * h / (phi * phi), theta);
+            let r = rotation_matrix(theta);
+            for i in 0..3 {
+                for j in 0..3 {
+                    assert!((r[i][j] - exact[i][j]).abs() <= 4e-17 + 2e-16 * exact[i][j].abs(), "φ = {phi}: {i}{j}: {} against {}", r[i][j], exact[i][j]);
+                }
+            }
+        }
+    }
 
     #[test]
     fn rotation_by_pi_over_two_about_z_maps_x_to_y() {

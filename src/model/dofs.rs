@@ -32,13 +32,18 @@ pub struct DofMap {
     dofs: Vec<[Dof; DOFS_PER_NODE]>,
     n_free: usize,
     prescribed_motion: bool,
+    /// Per node, the first equation number at or after it (n_nodes + 1 entries): the free
+    /// DOFs of nodes a..b are the equations first[a]..first[b].
+    first: Vec<usize>,
 }
 
 impl DofMap {
     /// Number equations in node order over the given per-node DOF kinds (Free numbers ignored).
     pub(crate) fn number(mut dofs: Vec<[Dof; DOFS_PER_NODE]>) -> DofMap {
         let mut n = 0;
+        let mut first = Vec::with_capacity(dofs.len() + 1);
         for node in dofs.iter_mut() {
+            first.push(n);
             for d in node.iter_mut() {
                 if let Dof::Free(_) = d {
                     *d = Dof::Free(n);
@@ -46,8 +51,9 @@ impl DofMap {
                 }
             }
         }
+        first.push(n);
         let prescribed_motion = dofs.iter().flatten().any(|d| matches!(d, Dof::Prescribed(v) if *v != 0.0));
-        DofMap { dofs, n_free: n, prescribed_motion }
+        DofMap { dofs, n_free: n, prescribed_motion, first }
     }
 
     /// Number of free DOFs (equations).
@@ -68,6 +74,23 @@ impl DofMap {
             Dof::Free(e) => Some(e),
             _ => None,
         }
+    }
+
+    /// The equations of the free DOFs of nodes `nodes` (equations are numbered node by node).
+    pub fn equations(&self, nodes: std::ops::Range<usize>) -> std::ops::Range<usize> {
+        self.first[nodes.start]..self.first[nodes.end]
+    }
+
+    /// An equation-ordered vector cut into the pieces of a nodal pass: per range of
+    /// `crate::parallel::NODE_PIECE` nodes, its entries for those nodes' free DOFs.
+    pub fn node_pieces<'a, T>(&self, mut v: &'a mut [T]) -> Vec<(std::ops::Range<usize>, &'a mut [T])> {
+        crate::parallel::ranges(self.n_nodes(), crate::parallel::NODE_PIECE)
+            .map(|nodes| {
+                let (head, tail) = std::mem::take(&mut v).split_at_mut(self.equations(nodes.clone()).len());
+                v = tail;
+                (nodes, head)
+            })
+            .collect()
     }
 
     /// True when some DOF is prescribed to a non-zero value (displacement control).

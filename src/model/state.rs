@@ -3,6 +3,7 @@
 use super::dofs::{Dof, ROT1, ROT2, UX, UZ};
 use super::Model;
 use crate::element::rotation::Triad;
+use crate::parallel::{ranges, Workers, NODE_PIECE};
 use crate::vec3::V3;
 
 /// Current configuration: translations u (mm) and the rotated triads of every node.
@@ -37,18 +38,60 @@ impl State {
     /// Add an increment of the free DOFs: translations add, rotations rotate the triads
     /// exactly (design.md §2.1).
     pub fn apply_increment(&mut self, model: &Model, du: &[f64], step: f64) {
-        for n in 0..model.mesh.n_nodes() {
-            for k in UX..=UZ {
-                if let Some(e) = model.dofs.equation(n, k) {
-                    self.displacement[n][k] += step * du[e];
+        self.advance(model, du, step, None, &Workers::default());
+    }
+
+    /// `apply_increment` and, in the same pass over the nodes (on the workers, pieces of
+    /// `NODE_PIECE` nodes), Δu added to `accumulated` (free DOFs) and the sums of the
+    /// displacement measure U and the finiteness check, so a DR step reads its vectors once.
+    pub fn advance(&mut self, model: &Model, du: &[f64], step: f64, accumulated: Option<&mut [f64]>, workers: &Workers) -> Advance {
+        struct Piece<'a> {
+            nodes: std::ops::Range<usize>,
+            displacement: &'a mut [V3],
+            triads: &'a mut [Triad],
+            accumulated: Option<&'a mut [f64]>,
+            sums: Advance,
+        }
+        let mut accumulated = accumulated.map(|a| model.dofs.node_pieces(a).into_iter().map(|(_, a)| a));
+        let mut pieces: Vec<Piece> = ranges(self.displacement.len(), NODE_PIECE)
+            .zip(self.displacement.chunks_mut(NODE_PIECE).zip(self.triads.chunks_mut(NODE_PIECE)))
+            .map(|(nodes, (displacement, triads))| {
+                let accumulated = accumulated.as_mut().and_then(|a| a.next());
+                Piece { nodes, displacement, triads, accumulated, sums: Advance::default() }
+            })
+            .collect();
+        workers.each(&mut pieces, |p| {
+            let eqs = model.dofs.equations(p.nodes.clone());
+            let mut sums = Advance { finite: true, ..Advance::default() };
+            for (j, n) in p.nodes.clone().enumerate() {
+                let u = &mut p.displacement[j];
+                for k in UX..=UZ {
+                    if let Some(e) = model.dofs.equation(n, k) {
+                        let d = step * du[e];
+                        u[k] += d;
+                        sums.step2 += d * d;
+                        sums.displacement2 += u[k] * u[k];
+                    }
+                }
+                let a = model.dofs.equation(n, ROT1).map_or(0.0, |e| step * du[e]);
+                let b = model.dofs.equation(n, ROT2).map_or(0.0, |e| step * du[e]);
+                if a != 0.0 || b != 0.0 {
+                    p.triads[j].rotate(a, b);
+                }
+                sums.finite &= u.iter().chain(&p.triads[j].v3).all(|x| x.is_finite());
+            }
+            if let Some(acc) = p.accumulated.as_deref_mut() {
+                for (a, d) in acc.iter_mut().zip(&du[eqs]) {
+                    *a += d;
                 }
             }
-            let a = model.dofs.equation(n, ROT1).map_or(0.0, |e| step * du[e]);
-            let b = model.dofs.equation(n, ROT2).map_or(0.0, |e| step * du[e]);
-            if a != 0.0 || b != 0.0 {
-                self.triads[n].rotate(a, b);
-            }
-        }
+            p.sums = sums;
+        });
+        pieces.iter().fold(Advance { finite: true, ..Advance::default() }, |s, p| Advance {
+            step2: s.step2 + p.sums.step2,
+            displacement2: s.displacement2 + p.sums.displacement2,
+            finite: s.finite && p.sums.finite,
+        })
     }
 
     /// Current position of a node, mm.
@@ -61,4 +104,15 @@ impl State {
         self.displacement.iter().all(|u| u.iter().all(|x| x.is_finite()))
             && self.triads.iter().all(|t| t.v3.iter().all(|x| x.is_finite()))
     }
+}
+
+/// The sums one step leaves behind (`State::advance`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Advance {
+    /// ‖step · Δu‖² over the free translations (the numerator of U, paper eq 5), mm².
+    pub step2: f64,
+    /// ‖u‖² over the free translations after the step (the denominator of U), mm².
+    pub displacement2: f64,
+    /// Every displacement and director is finite after the step.
+    pub finite: bool,
 }

@@ -1,6 +1,6 @@
 //! Convergence measures (paper eqs 5–7), squared norms as in the paper.
 
-use crate::assembly::{constrained_norm2, gather_free};
+use crate::parallel::Workers;
 use crate::model::dofs::{DOFS_PER_NODE, UZ};
 use crate::model::Model;
 
@@ -12,20 +12,31 @@ use crate::model::Model;
 /// may fall below `floor2` (`round_off_floor`): a scale made of round-off (δ = 0, a tiny load
 /// step) would keep R at O(1) or at 1e-8 however exact the state is. When all three vanish
 /// (an unloaded model with no floor) the scale is 1, so R = ‖r‖².
-pub fn residual_measure(model: &Model, f_nodal: &[f64], q_nodal: &[f64], r_free: &mut [f64], floor2: f64) -> f64 {
-    gather_free(model, f_nodal, r_free);
-    let f2: f64 = r_free.iter().map(|v| v * v).sum();
-    let mut r2 = 0.0;
-    for n in 0..model.dofs.n_nodes() {
-        for k in 0..DOFS_PER_NODE {
-            if let Some(e) = model.dofs.equation(n, k) {
-                let r = f_nodal[n * DOFS_PER_NODE + k] - q_nodal[n * DOFS_PER_NODE + k];
-                r_free[e] = r;
-                r2 += r * r;
+pub fn residual_measure(model: &Model, f_nodal: &[f64], q_nodal: &[f64], r_free: &mut [f64], floor2: f64, workers: &Workers) -> f64 {
+    // One pass over the nodes (pieces on the workers): r = f − q on the free DOFs, and the
+    // sums ‖f‖² (free), ‖r‖² and ‖q‖² (constrained).
+    let mut pieces: Vec<_> = model.dofs.node_pieces(r_free).into_iter().map(|(nodes, r)| (nodes, r, [0.0; 3])).collect();
+    workers.each(&mut pieces, |(nodes, r, sums)| {
+        let first = model.dofs.equations(nodes.clone()).start;
+        let [mut f2, mut r2, mut q2] = [0.0; 3];
+        for n in nodes.clone() {
+            for k in 0..DOFS_PER_NODE {
+                let (f, q) = (f_nodal[n * DOFS_PER_NODE + k], q_nodal[n * DOFS_PER_NODE + k]);
+                match model.dofs.equation(n, k) {
+                    Some(e) => {
+                        let res = f - q;
+                        r[e - first] = res;
+                        f2 += f * f;
+                        r2 += res * res;
+                    }
+                    None => q2 += q * q,
+                }
             }
         }
-    }
-    let scale = if f2 > 0.0 && !model.dofs.has_prescribed_motion() { f2 } else { f2.max(constrained_norm2(model, q_nodal)) }.max(floor2);
+        *sums = [f2, r2, q2];
+    });
+    let [f2, r2, q2] = pieces.iter().fold([0.0; 3], |s, p| [s[0] + p.2[0], s[1] + p.2[1], s[2] + p.2[2]]);
+    let scale = if f2 > 0.0 && !model.dofs.has_prescribed_motion() { f2 } else { f2.max(q2) }.max(floor2);
     if scale > 0.0 { r2 / scale } else { r2 }
 }
 
@@ -67,6 +78,12 @@ pub fn displacement_measure(model: &Model, du: &[f64], displacement: &[[f64; 3]]
             }
         }
     }
-    let den = den.max(floor2);
-    if den > 0.0 { num / den } else if num > 0.0 { f64::INFINITY } else { 0.0 }
+    displacement_ratio(num, den, floor2)
+}
+
+/// U = ‖Δu‖²/‖u‖² from its two sums (`displacement_measure`; `State::advance` forms them in
+/// the step's own pass), ‖u‖² not taken below `floor2`.
+pub fn displacement_ratio(step2: f64, displacement2: f64, floor2: f64) -> f64 {
+    let den = displacement2.max(floor2);
+    if den > 0.0 { step2 / den } else if step2 > 0.0 { f64::INFINITY } else { 0.0 }
 }

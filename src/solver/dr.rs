@@ -15,6 +15,7 @@ use super::problem::{Counted, Problem};
 use crate::model::dofs::DOFS_PER_NODE;
 use crate::model::state::State;
 use crate::model::Model;
+use crate::parallel::{Workers, EQUATION_PIECE};
 
 /// Damping of the dynamic-relaxation iteration.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -269,10 +270,10 @@ impl DynamicRelaxation {
                 Damping::Adaptive => self.adaptive_damping(ev.model(), ev.q_nodal()),
             };
             // Central-difference velocity update (Δt = 1).
-            self.v_prev.copy_from_slice(&self.v);
             let (a, b) = ((2.0 - c) / (2.0 + c), 2.0 / (2.0 + c));
             let r = ev.r();
             if self.damping == Damping::Fire {
+                self.v_prev.copy_from_slice(&self.v);
                 // Semi-implicit Euler, then the mixing (norms in the M metric).
                 let dt = self.fire.dt;
                 let (mut vv, mut aa) = (0.0, 0.0);
@@ -287,12 +288,8 @@ impl DynamicRelaxation {
                         self.v[i] = keep * self.v[i] + mix * r[i] / self.mass[i];
                     }
                 }
-            } else {
-                for i in 0..self.v.len() {
-                    self.v[i] = a * self.v[i] + b * r[i] / self.mass[i];
-                }
             }
-            let ke = self.kinetic_energy();
+            let ke = if self.damping == Damping::Fire { self.kinetic_energy() } else { central_difference(&mut self.v, &mut self.v_prev, r, &self.mass, a, b, ev.workers()) };
             taken += 1;
             self.steps_since_mass += 1;
             let model = ev.model();
@@ -313,22 +310,19 @@ impl DynamicRelaxation {
                     self.have_q_prev = true;
                 }
             }
-            let model = ev.model();
+            let finite;
             if self.damping == Damping::Fire {
                 let dt = self.fire.dt;
                 for (d, v) in self.du.iter_mut().zip(&self.v) {
                     *d = dt * v;
                 }
-                state.apply_increment(model, &self.du, 1.0);
-                displacement = ev.displacement_measure(&self.du, state);
+                (displacement, finite) = ev.advance(state, &self.du, None);
             } else {
-                state.apply_increment(model, &self.v, 1.0);
-                displacement = ev.displacement_measure(&self.v, state);
-                for (u, v) in self.u_acc.iter_mut().zip(&self.v) {
-                    *u += v;
-                }
+                // The accumulated displacement is read only by the adaptive damping.
+                let acc = if self.damping == Damping::Adaptive { Some(&mut self.u_acc[..]) } else { None };
+                (displacement, finite) = ev.advance(state, &self.v, acc);
             }
-            if !state.is_finite() {
+            if !finite {
                 exec.dr_step(f64::NAN, displacement, self.kinetic_energy(), state);
                 exec.report.residual = f64::NAN;
                 return DrExit::Diverged;
@@ -366,6 +360,28 @@ impl DynamicRelaxation {
         });
         adaptive_coefficient(terms)
     }
+}
+
+/// The central-difference update v ← a v + b M⁻¹ r (module note, with a = (2 − c)/(2 + c),
+/// b = 2/(2 + c)), the old v kept in `v_prev`, in one pass over the equations on the case's
+/// threads; returns the new kinetic energy ½ vᵀMv, its pieces added in order.
+fn central_difference(v: &mut [f64], v_prev: &mut [f64], r: &[f64], mass: &[f64], a: f64, b: f64, workers: &Workers) -> f64 {
+    let mut pieces: Vec<_> = v
+        .chunks_mut(EQUATION_PIECE)
+        .zip(v_prev.chunks_mut(EQUATION_PIECE))
+        .zip(r.chunks(EQUATION_PIECE).zip(mass.chunks(EQUATION_PIECE)))
+        .map(|((v, vp), (r, m))| (v, vp, r, m, 0.0))
+        .collect();
+    workers.each(&mut pieces, |(v, vp, r, m, ke)| {
+        let mut sum = 0.0;
+        for i in 0..v.len() {
+            vp[i] = v[i];
+            v[i] = a * v[i] + b * r[i] / m[i];
+            sum += m[i] * v[i] * v[i];
+        }
+        *ke = sum;
+    });
+    0.5 * pieces.iter().fold(0.0, |s, p| s + p.4)
 }
 
 /// The time τ* ∈ [−½, ½] of the kinetic-energy peak, from the energies E₀, E₁, E₂ at

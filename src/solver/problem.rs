@@ -6,7 +6,7 @@
 //! Solvers evaluate only through a `Counted`, so no count is kept by hand, and DR and Newton
 //! share one set of buffers (one K array per case).
 
-use super::criteria::{displacement_floor, displacement_measure, residual_measure, round_off_floor};
+use super::criteria::{displacement_floor, displacement_measure, displacement_ratio, residual_measure, round_off_floor};
 use super::linear::{FactorError, Inertia, SparseLdlt};
 use crate::assembly::{external_force, external_work, Assembler};
 use crate::model::dofs::DOFS_PER_NODE;
@@ -172,7 +172,7 @@ impl<P: Problem> Counted<P> {
     fn finish(&mut self, state: &State, energy: f64) -> Evaluation {
         let model = self.problem.model();
         external_force(model, state, self.load_factor, &mut self.f);
-        let residual = residual_measure(model, &self.f, &self.q, &mut self.r, self.floor2);
+        let residual = residual_measure(model, &self.f, &self.q, &mut self.r, self.floor2, self.problem.pattern().workers());
         Evaluation { residual, energy }
     }
 
@@ -272,6 +272,19 @@ impl<P: Problem> Counted<P> {
             let step: Vec<f64> = self.du.iter().map(|d| t * d).collect();
             displacement_measure(model, &step, &state.displacement, self.u_floor2)
         }
+    }
+
+    /// Add Δu (free DOFs) to the state, and to `accumulated` when given, in one pass on the
+    /// case's threads (`State::advance`); returns U = ‖Δu‖²/‖u‖² at the new state (paper eq
+    /// 5) and whether the state stayed finite.
+    pub fn advance(&self, state: &mut State, du: &[f64], accumulated: Option<&mut [f64]>) -> (f64, bool) {
+        let a = state.advance(self.problem.model(), du, 1.0, accumulated, self.problem.pattern().workers());
+        (displacement_ratio(a.step2, a.displacement2, self.u_floor2), a.finite)
+    }
+
+    /// The case's threads (`crate::parallel`), for the solvers' own vector passes.
+    pub fn workers(&self) -> &crate::parallel::Workers {
+        self.problem.pattern().workers()
     }
 
     /// U = ‖Δu‖²/‖u‖² of an increment (free DOFs) at the state (paper eq 5).
