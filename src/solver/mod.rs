@@ -26,7 +26,7 @@ pub use linear::{FactorError, Inertia, SparseLdlt};
 pub use newton::{Newton, NewtonReport, NewtonSettings};
 pub use problem::{Counted, Counts, Evaluation, Problem, Shell};
 pub use report::{HistoryRow, Outcome, Phase, SolveReport, Switch, SwitchReason};
-pub use settings::{Budget, HybridSettings, Method, NewtonStart, NewtonStep, SolverSettings, UnstablePolicy};
+pub use settings::{Budget, HybridSettings, Method, NewtonStart, NewtonStep, PtcController, SolverSettings, UnstablePolicy};
 
 use crate::model::state::State;
 use crate::model::Model;
@@ -66,7 +66,7 @@ pub fn solve(model: &Model, settings: &SolverSettings, state: &mut State, load_f
         Method::Adaptive => relax(&mut ev, &mut DynamicRelaxation::new(model, Damping::Adaptive, settings.mass), final_tol, state, &mut exec),
         Method::Newton => load_control(settings, &mut ev, state, &mut exec),
         Method::Fire => relax(&mut ev, &mut DynamicRelaxation::new(model, Damping::Fire, settings.mass), final_tol, state, &mut exec),
-        Method::Ptc => ptc::solve(&mut ev, settings.r_tol, settings.mass.safety, settings.budget.max_steps, state, &mut exec),
+        Method::Ptc => ptc::solve(&mut ev, settings.r_tol, settings.mass.safety, settings.budget.max_steps, settings.ptc_controller, state, &mut exec),
         Method::Lbfgs => quasi_newton::solve(&mut ev, settings.r_tol, settings.mass.safety, settings.budget.max_steps, state, &mut exec),
         Method::TrustRegion => trust_region::solve(&mut ev, settings.r_tol, settings.mass.safety, settings.budget.max_steps, state, &mut exec),
     }

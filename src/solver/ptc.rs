@@ -13,11 +13,14 @@
 //! ρ = ΔΠ / ΔΠ_pred: ρ < 0 rejects (Δτ /4); accepted steps grow Δτ ×4 for ρ > 0.75, ×2 for
 //! ρ > 0.25 and keep it otherwise. An indefinite shifted matrix rejects (Δτ /4). The prototype
 //! of issue 10 (Δτ ×2 on every decrease, /4 on rejection) took 153 steps at 95 × 32.
+//! Both, and switched evolution relaxation (Δτ ×‖r_old‖/‖r_new‖, Mulder & van Leer 1985), are
+//! `[solver] ptc_controller`; acceptance is the same for all three (README, PTC controllers).
 
-use super::descent::tangent_iteration;
+use super::descent::{dot, tangent_iteration};
 use super::executor::Executor;
 use super::problem::{Counted, Problem};
 use super::report::Outcome;
+use super::settings::PtcController;
 use crate::model::state::State;
 
 /// The first pseudo-time step Δτ (DR's Δt = 1 with the same mass is its explicit analogue).
@@ -29,13 +32,21 @@ const MAX_REJECTIONS: usize = 60;
 
 /// Run PTC from `state` to R ≤ r_tol; steps are counted as Newton iterations of the report
 /// (each one tangent and at least one factorization), bounded by `max_steps`.
-pub fn solve<P: Problem>(ev: &mut Counted<P>, r_tol: f64, mass_safety: f64, max_steps: usize, state: &mut State, exec: &mut Executor) {
+pub fn solve<P: Problem>(ev: &mut Counted<P>, r_tol: f64, mass_safety: f64, max_steps: usize, controller: PtcController, state: &mut State, exec: &mut Executor) {
     state.apply_prescribed(ev.model(), ev.load_factor());
     let mut dtau = INITIAL_STEP;
     let mut mass = vec![0.0; ev.r().len()];
     let mut rejections = 0;
+    // ‖r‖ before the last accepted step (switched evolution relaxation).
+    let mut ser_old: Option<f64> = None;
     loop {
         let Some(a) = tangent_iteration(ev, state, exec) else { return };
+        if let Some(old) = ser_old.take() {
+            let new = norm(ev.r());
+            if new > 0.0 && new.is_finite() {
+                dtau = (dtau * old / new).min(MAX_STEP);
+            }
+        }
         if a.residual <= r_tol {
             exec.report.outcome = Outcome::Converged;
             return;
@@ -68,7 +79,16 @@ pub fn solve<P: Problem>(ev: &mut Counted<P>, r_tol: f64, mass_safety: f64, max_
                 if actual.is_finite() && actual < 0.0 && rho > 0.0 && trial.is_finite() {
                     *state = trial;
                     exec.nr_iteration(a.residual, u, state);
-                    dtau = (dtau * if rho > 0.75 { 4.0 } else if rho > 0.25 { 2.0 } else { 1.0 }).min(MAX_STEP);
+                    let growth = match controller {
+                        PtcController::Ratio => if rho > 0.75 { 4.0 } else if rho > 0.25 { 2.0 } else { 1.0 },
+                        PtcController::Doubling => 2.0,
+                        // ×‖r_old‖/‖r_new‖ once the next step's tangent has given ‖r_new‖.
+                        PtcController::Ser => {
+                            ser_old = Some(norm(&r));
+                            1.0
+                        }
+                    };
+                    dtau = (dtau * growth).min(MAX_STEP);
                     accepted = true;
                 } else if actual.is_finite() && actual.abs() <= 1e-14 * potential0.abs().max(f64::MIN_POSITIVE) && a.residual <= 1e3 * r_tol {
                     // At the round-off of Π near the solution a Newton-like step cannot show a
@@ -90,4 +110,8 @@ pub fn solve<P: Problem>(ev: &mut Counted<P>, r_tol: f64, mass_safety: f64, max_
             }
         }
     }
+}
+
+fn norm(v: &[f64]) -> f64 {
+    dot(v, v).sqrt()
 }

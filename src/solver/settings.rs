@@ -172,6 +172,25 @@ pub struct SolverSettings {
     /// Threads evaluating elements inside this one solve (1: the calling thread). A run
     /// property, not a case parameter: results are bit-identical for any value.
     pub threads: usize,
+    /// How `ptc` sets its pseudo-time step.
+    pub ptc_controller: PtcController,
+}
+
+/// How pseudo-transient continuation sets Δτ after a step (`ptc` module; issue 10, item 1).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PtcController {
+    /// By the ratio ρ of the actual to the predicted decrease of Π: ×4 for ρ > 0.75, ×2 for
+    /// ρ > 0.25, kept otherwise (the default).
+    Ratio,
+    /// ×2 after every step that lowers Π (issue 10's prototype).
+    Doubling,
+    /// Switched evolution relaxation (Mulder & van Leer 1985): Δτ ×‖r_old‖/‖r_new‖.
+    Ser,
+}
+
+impl PtcController {
+    /// Study names, in `PTC_CONTROLLER`'s order.
+    pub const NAMES: [(&'static str, PtcController); 3] = [("ratio", PtcController::Ratio), ("doubling", PtcController::Doubling), ("ser", PtcController::Ser)];
 }
 
 impl Default for SolverSettings {
@@ -187,6 +206,7 @@ impl Default for SolverSettings {
             history_stride: 1,
             snapshot_stride: 0,
             threads: 1,
+            ptc_controller: PtcController::Ratio,
         }
     }
 }
@@ -205,6 +225,7 @@ impl SolverSettings {
             budget: Budget { max_steps: p.usize(&MAX_STEPS), max_iterations: p.usize(&NR_MAX_ITER), max_wall_s: p.f64(&MAX_WALL_S) },
             history_stride: p.usize(&HISTORY_STRIDE),
             snapshot_stride: p.usize(&VTU_STRIDE),
+            ptc_controller: PtcController::NAMES.iter().find(|(n, _)| *n == p.text(&PTC_CONTROLLER)).map_or(PtcController::Ratio, |(_, c)| *c),
             ..d
         }
     }
@@ -352,6 +373,19 @@ pub static RELAXATION: ParamDef = ParamDef {
     ..METHOD
 };
 
+/// PTC's step controller (issue 10, item 1: the controllers measured against each other).
+pub static PTC_CONTROLLER: ParamDef = ParamDef {
+    key: "ptc_controller",
+    column: Some("ptc_controller"),
+    kind: Kind::Choice(&["ratio", "doubling", "ser"]),
+    doc: "ptc: how the pseudo-time step grows, ratio (by actual over predicted decrease of the potential, the default), doubling (x2 per step, issue 10's prototype) or ser (switched evolution relaxation, x|r_old|/|r_new|)",
+    in_id: InId::IfNotDefault,
+    default: |_| Value::Text("ratio"),
+    relevant: |p| p.text(&METHOD) == Method::Ptc.name(),
+    label: Some("controller"),
+    ..METHOD
+};
+
 /// Wall-clock limit per case.
 pub static MAX_WALL_S: ParamDef = ParamDef {
     key: "max_wall_s",
@@ -390,4 +424,4 @@ pub static VTU_STRIDE: ParamDef = ParamDef {
 };
 
 /// The `[solver]` parameters, in registry order (and `[output] vtu_stride`).
-pub static PARAMS: &[&ParamDef] = &[&METHOD, &ALPHA, &BETA, &R_TOL_INITIAL, &U_TOL_INITIAL, &R_TOL, &U_TOL, &NR_MAX_ITER, &MAX_STEPS, &LINE_SEARCH, &MAX_WALL_S, &HISTORY_STRIDE, &VTU_STRIDE, &RELAXATION];
+pub static PARAMS: &[&ParamDef] = &[&METHOD, &ALPHA, &BETA, &R_TOL_INITIAL, &U_TOL_INITIAL, &R_TOL, &U_TOL, &NR_MAX_ITER, &MAX_STEPS, &LINE_SEARCH, &MAX_WALL_S, &HISTORY_STRIDE, &VTU_STRIDE, &RELAXATION, &PTC_CONTROLLER];
