@@ -68,13 +68,6 @@ impl Workers {
             }
         });
     }
-
-    /// `f` on each range of `piece` items out of `n`, with its results in range order.
-    pub fn map<R: Send + Default>(&self, n: usize, piece: usize, f: impl Fn(Range<usize>) -> R + Sync) -> Vec<R> {
-        let mut pieces: Vec<(Range<usize>, R)> = ranges(n, piece).map(|r| (r, R::default())).collect();
-        self.each(&mut pieces, |(range, out)| *out = f(range.clone()));
-        pieces.into_iter().map(|(_, r)| r).collect()
-    }
 }
 
 /// The ranges of `piece` consecutive items that cover 0..n (the last may be shorter).
@@ -96,7 +89,9 @@ mod tests {
         let x: Vec<f64> = (0..100_000).map(|i| ((i as f64) * 0.37).sin() * 10f64.powi((i % 17) as i32 - 8)).collect();
         let sum = |threads: usize| -> f64 {
             let w = Workers::new(threads).unwrap();
-            w.map(x.len(), 1000, |r| x[r].iter().sum::<f64>()).into_iter().sum()
+            let mut pieces: Vec<_> = ranges(x.len(), 1000).map(|r| (r, 0.0)).collect();
+            w.each(&mut pieces, |(r, s)| *s = x[r.clone()].iter().sum::<f64>());
+            pieces.iter().fold(0.0, |t, p| t + p.1)
         };
         let one = sum(1);
         for threads in [2, 3, 5] {

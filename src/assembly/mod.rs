@@ -23,6 +23,8 @@ const NONE: u32 = u32::MAX;
 const ELEMENT_PIECE: usize = 1024;
 /// Elements per batch of a threaded tangent evaluation (buffer: 421 values each).
 const TANGENT_BATCH: usize = 1024;
+/// Elements per piece of a threaded tangent batch (8 pieces per batch).
+const TANGENT_PIECE: usize = 128;
 /// Fewest elements per thread for which the helpers are used (see `threaded_pays`).
 const MIN_ELEMENTS_PER_THREAD: usize = 1024;
 /// Values per element in the tangent buffer: W, Q (20), K (20 × 20).
@@ -267,8 +269,7 @@ impl Assembler {
         let mut energy = 0.0;
         for (b, block) in elements.chunks(TANGENT_BATCH).enumerate() {
             let out = &mut buf[..block.len() * TANGENT_STRIDE];
-            let per_thread = block.len().div_ceil(self.threads());
-            let mut pieces: Vec<_> = block.chunks(per_thread).zip(out.chunks_mut(per_thread * TANGENT_STRIDE)).collect();
+            let mut pieces: Vec<_> = block.chunks(TANGENT_PIECE).zip(out.chunks_mut(TANGENT_PIECE * TANGENT_STRIDE)).collect();
             self.workers.each(&mut pieces, |(els, vals)| {
                 let mut qe = [0.0; ELEMENT_DOFS];
                 let mut ke = [[0.0; ELEMENT_DOFS]; ELEMENT_DOFS];
