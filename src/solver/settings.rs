@@ -189,8 +189,20 @@ pub enum PtcController {
 }
 
 impl PtcController {
-    /// Study names, in `PTC_CONTROLLER`'s order.
-    pub const NAMES: [(&'static str, PtcController); 3] = [("ratio", PtcController::Ratio), ("doubling", PtcController::Doubling), ("ser", PtcController::Ser)];
+    /// Every controller, in declaration order.
+    pub const ALL: [PtcController; 3] = [PtcController::Ratio, PtcController::Doubling, PtcController::Ser];
+    /// Study names, indexed like `ALL` (the choices of `PTC_CONTROLLER`).
+    const NAMES: &'static [&'static str] = &["ratio", "doubling", "ser"];
+
+    /// The study name.
+    pub fn name(self) -> &'static str {
+        Self::NAMES[self as usize]
+    }
+
+    /// The controller of a study name.
+    pub fn from_name(name: &str) -> Option<PtcController> {
+        Self::ALL.into_iter().find(|c| c.name() == name)
+    }
 }
 
 impl Default for SolverSettings {
@@ -225,7 +237,7 @@ impl SolverSettings {
             budget: Budget { max_steps: p.usize(&MAX_STEPS), max_iterations: p.usize(&NR_MAX_ITER), max_wall_s: p.f64(&MAX_WALL_S) },
             history_stride: p.usize(&HISTORY_STRIDE),
             snapshot_stride: p.usize(&VTU_STRIDE),
-            ptc_controller: PtcController::NAMES.iter().find(|(n, _)| *n == p.text(&PTC_CONTROLLER)).map_or(PtcController::Ratio, |(_, c)| *c),
+            ptc_controller: PtcController::from_name(p.text(&PTC_CONTROLLER)).unwrap_or(PtcController::Ratio),
             ..d
         }
     }
@@ -377,10 +389,10 @@ pub static RELAXATION: ParamDef = ParamDef {
 pub static PTC_CONTROLLER: ParamDef = ParamDef {
     key: "ptc_controller",
     column: Some("ptc_controller"),
-    kind: Kind::Choice(&["ratio", "doubling", "ser"]),
+    kind: Kind::Choice(PtcController::NAMES),
     doc: "ptc: how the pseudo-time step grows, ratio (by actual over predicted decrease of the potential, the default), doubling (x2 per step, issue 10's prototype) or ser (switched evolution relaxation, x|r_old|/|r_new|)",
     in_id: InId::IfNotDefault,
-    default: |_| Value::Text("ratio"),
+    default: |_| Value::Text(PtcController::Ratio.name()),
     relevant: |p| p.text(&METHOD) == Method::Ptc.name(),
     label: Some("controller"),
     ..METHOD
