@@ -307,10 +307,15 @@ fn scatter_vector(nodes: &[usize; 4], qe: &[f64; ELEMENT_DOFS], q_nodal: &mut [f
     }
 }
 
-/// External force of every DOF at load factor λ (node-major): forces as given, moments
-/// projected on each node's current v₁, v₂.
+/// External force at load factor λ (node-major): forces as given, moments projected on each
+/// node's current v₁, v₂. Only the loaded nodes' entries are written (set, not added to), so a
+/// vector that starts zero and is written by this function alone holds F of every DOF; a DR
+/// step no longer clears the whole vector (2.4 MB at 1 mm) for the few loaded nodes, or none.
 pub fn external_force(model: &Model, state: &State, load_factor: f64, f_nodal: &mut [f64]) {
-    f_nodal.fill(0.0);
+    let loaded = model.loads.forces.iter().map(|l| l.0).chain(model.loads.moments.iter().map(|l| l.0));
+    for n in loaded {
+        f_nodal[n * DOFS_PER_NODE..(n + 1) * DOFS_PER_NODE].fill(0.0);
+    }
     for &(n, f) in &model.loads.forces {
         for k in 0..3 {
             f_nodal[n * DOFS_PER_NODE + k] += load_factor * f[k];
@@ -344,6 +349,37 @@ pub fn gather_free(model: &Model, nodal: &[f64], free: &mut [f64]) {
 mod tests {
     use super::*;
     use crate::scene::membrane::Membrane;
+
+    /// F is linear in λ and moments follow the triads (F = λ Σ f, λ m·v₁, λ m·v₂ at the loaded
+    /// nodes, zero elsewhere), however often one buffer is reused: `external_force` writes the
+    /// loaded entries afresh and leaves the rest at zero.
+    #[test]
+    fn external_force_is_lambda_times_the_loads_in_a_reused_buffer() {
+        let mesh = crate::model::mesh::rectangle(2.0, 1.0, 2, 1).unwrap();
+        let section = crate::model::section::ShellSection::new(crate::model::section::Material { youngs_modulus: 1.0, poisson_ratio: 0.3, density: 1.0 }, 0.1).unwrap();
+        let mut b = crate::model::ModelBuilder::new(mesh, section);
+        let (f, m) = ([1.0, -2.0, 3.0], [0.5, 0.25, -1.0]);
+        b.force(2, f).unwrap().force(2, f).unwrap().moment(5, m).unwrap();
+        let model = b.build().unwrap();
+        let mut state = State::reference(&model);
+        // Turn node 5's triad a little, so the moment's components are not the reference ones.
+        state.triads[5].rotate_by([0.1, -0.2, 0.3]);
+        let nodal = model.dofs.n_nodes() * DOFS_PER_NODE;
+        let mut reused = vec![0.0; nodal];
+        for lambda in [1.0, 0.5, -3.0, 0.0, 2.0] {
+            external_force(&model, &state, lambda, &mut reused);
+            let mut expected = vec![0.0; nodal];
+            for k in 0..3 {
+                expected[2 * DOFS_PER_NODE + k] = lambda * 2.0 * f[k];
+            }
+            let t = &state.triads[5];
+            expected[5 * DOFS_PER_NODE + ROT1] = lambda * dot(m, t.v1);
+            expected[5 * DOFS_PER_NODE + ROT2] = lambda * dot(m, t.v2);
+            for (i, (a, e)) in reused.iter().zip(&expected).enumerate() {
+                assert!((a - e).abs() <= 1e-15 * (1.0 + e.abs()), "λ = {lambda}, entry {i}: {a} against {e}");
+            }
+        }
+    }
 
     /// The threaded evaluation forms every sum in the sequential order, so Q, K and W must be
     /// bit-identical (not merely close) for any thread count, across batch boundaries.

@@ -131,6 +131,12 @@ impl SparseLdlt {
         Ok(inertia)
     }
 
+    /// The number of stored entries of L (with D): the factor's size, and the bytes a solve
+    /// streams twice (forward and back), 8 each.
+    pub fn factor_len(&self) -> usize {
+        self.symbolic.len_val()
+    }
+
     /// Solve K x = b in place with the last successful factorization.
     pub fn solve_in_place(&mut self, rhs: &mut [f64]) {
         assert!(self.factored, "solve_in_place needs a successful factorization");
