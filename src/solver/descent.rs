@@ -1,14 +1,18 @@
 //! Pieces shared by the methods that descend the total potential Π = W − λFᵀu with shifted
-//! factorizations (`quasi_newton`, `trust_region`): trial states, the positive definite shift
-//! K + M/Δτ (PTC's, `ptc` module), and the direction of K's lowest eigenvalue.
+//! factorizations (`quasi_newton`, `trust_region`, `ptc`): trial states, the positive definite
+//! shift K + M/Δτ (PTC's, `ptc` module), the direction of K's lowest eigenvalue, and the end
+//! of a descent at R ≤ r_tol: stable, or a saddle to escape from along negative curvature.
 
 use super::executor::Executor;
+use super::linear::Inertia;
 use super::problem::{Counted, Evaluation, Problem};
 use super::report::Outcome;
 use crate::model::state::State;
 
 /// Indefinite shifts in a row before a method gives up (Δτ has then shrunk by 4⁶⁰).
 pub const MAX_REJECTIONS: usize = 60;
+/// Escapes from saddles (`escape`) before a method reports the saddle.
+const MAX_ESCAPES: usize = 20;
 /// Inverse iterations for the direction of the lowest eigenvalue, at least and at most.
 const INVERSE_ITERATIONS: usize = 30;
 const MAX_INVERSE_ITERATIONS: usize = 300;
@@ -146,3 +150,101 @@ pub fn lowest_mode<P: Problem>(ev: &mut Counted<P>, mass: &[f64], sigma0: f64) -
     }
     Some((sigma, x))
 }
+
+/// What the unshifted tangent says of an equilibrium (R ≤ r_tol) a descent method reached.
+enum Stability {
+    /// No negative pivot.
+    Stable(Inertia),
+    /// Negative pivots, and the direction of the lowest eigenvalue.
+    Saddle(Inertia, Vec<f64>),
+    /// The tangent or its factorization was not finite, or no shift was definite.
+    Failed,
+}
+
+/// Inertia of K at the state and, if it has negative pivots, its direction of negative curvature.
+fn stability<P: Problem>(ev: &mut Counted<P>, state: &State, mass: &mut [f64], mass_safety: f64, dtau: f64) -> Stability {
+    let a = ev.tangent(state);
+    let Ok(inertia) = ev.factorize() else { return Stability::Failed };
+    if !a.is_finite() {
+        return Stability::Failed;
+    }
+    if inertia.negative == 0 {
+        return Stability::Stable(inertia);
+    }
+    ev.gerschgorin_mass(mass_safety, mass);
+    match lowest_mode(ev, mass, 1.0 / dtau) {
+        Some((_, x)) => Stability::Saddle(inertia, x),
+        None => Stability::Failed,
+    }
+}
+
+/// The end of a descent at R ≤ r_tol (r the residual of `state`): true, with the outcome and
+/// the final inertia in the report, when the method stops there: K has no negative pivot
+/// (converged, stable), the check failed (diverged), or it is a saddle that `MAX_ESCAPES`
+/// escapes have not left or that no move along its lowest mode leaves (converged, on the
+/// saddle). False after an escape (`escapes` counts them): the state has moved along the
+/// negative curvature and the method descends again from it.
+#[allow(clippy::too_many_arguments)]
+pub fn settle<P: Problem>(ev: &mut Counted<P>, state: &mut State, r: &[f64], mass: &mut [f64], mass_safety: f64, dtau: f64, escapes: &mut usize, exec: &mut Executor) -> bool {
+    match stability(ev, state, mass, mass_safety, dtau) {
+        Stability::Stable(inertia) => {
+            exec.report.final_inertia = Some(inertia);
+            exec.report.outcome = Outcome::Converged;
+            true
+        }
+        Stability::Failed => {
+            exec.report.outcome = Outcome::Diverged;
+            true
+        }
+        Stability::Saddle(inertia, x) => {
+            if *escapes == MAX_ESCAPES || !escape(ev, state, r, &x) {
+                exec.report.final_inertia = Some(inertia);
+                exec.report.outcome = Outcome::Converged;
+                return true;
+            }
+            *escapes += 1;
+            false
+        }
+    }
+}
+
+/// Halvings of an escape's first length before no move is found to lower Π.
+const ESCAPE_HALVINGS: usize = 12;
+
+/// Move the state along ±x (‖x‖_M = 1) while Π falls. x must have negative curvature,
+/// λ = xᵀKx < 0 with K the workspace's tangent at the state (an inverse iteration that has not
+/// separated the lowest mode may return a direction of positive curvature). The first length is
+/// `descent::curvature_length`, halved until Π falls and then doubled while it keeps falling;
+/// false when no move lowers Π.
+fn escape<P: Problem>(ev: &mut Counted<P>, state: &mut State, r: &[f64], x: &[f64]) -> bool {
+    let lambda = dot(x, &ev.tangent_times(x));
+    if !(lambda < 0.0) {
+        return false;
+    }
+    let sign = if dot(r, x) >= 0.0 { 1.0 } else { -1.0 };
+    let p: Vec<f64> = x.iter().map(|v| sign * v).collect();
+    let a = ev.residual(state);
+    let potential0 = ev.potential(state, a.energy);
+    let mut t = curvature_length(lambda, potential0);
+    let mut best = None;
+    for _ in 0..ESCAPE_HALVINGS {
+        let tr = trial(ev, state, &p, t);
+        if tr.potential < potential0 {
+            best = Some(tr);
+            break;
+        }
+        t *= 0.5;
+    }
+    let Some(mut best) = best else { return false };
+    for _ in 0..30 {
+        let tr = trial(ev, state, &p, 2.0 * t);
+        if !(tr.potential < best.potential) {
+            break;
+        }
+        best = tr;
+        t *= 2.0;
+    }
+    *state = best.state;
+    true
+}
+

@@ -4,8 +4,11 @@
 //! with M DR's fictitious mass (Underwood's Gerschgorin bound of the current K), a backward
 //! Euler step of the gradient flow M u̇ = r. A step is taken only when the shifted matrix is
 //! positive definite (its LDLᵀ has no negative pivot) and the total potential Π = W − λFᵀu
-//! falls; otherwise Δτ shrinks and the step is tried again. So the iteration descends Π and can
-//! come to rest only at a stable equilibrium; as Δτ grows the step becomes Newton's.
+//! falls; otherwise Δτ shrinks and the step is tried again. So the iteration descends Π; as Δτ
+//! grows the step becomes Newton's. At R ≤ r_tol the unshifted tangent is factorized: with a
+//! negative pivot the state is a saddle, left along its lowest mode (`descent::escape`, as
+//! `lbfgs` does), so PTC comes to rest only at a stable equilibrium (or reports the saddle
+//! after `descent::MAX_ESCAPES` escapes).
 //!
 //! Step control by the ratio of the actual to the predicted decrease of Π (a trust-region
 //! rule, Conn, Gould & Toint 2000): with K_s Δu = r the quadratic model predicts
@@ -16,7 +19,7 @@
 //! Both, and switched evolution relaxation (Δτ ×‖r_old‖/‖r_new‖, Mulder & van Leer 1985), are
 //! `[solver] ptc_controller`; acceptance is the same for all three (README, PTC controllers).
 
-use super::descent::{dot, tangent_iteration};
+use super::descent::{dot, settle, tangent_iteration};
 use super::executor::Executor;
 use super::problem::{Counted, Problem};
 use super::report::Outcome;
@@ -37,6 +40,7 @@ pub fn solve<P: Problem>(ev: &mut Counted<P>, r_tol: f64, mass_safety: f64, max_
     let mut dtau = INITIAL_STEP;
     let mut mass = vec![0.0; ev.r().len()];
     let mut rejections = 0;
+    let mut escapes = 0;
     // ‖r‖ before the last accepted step (switched evolution relaxation).
     let mut ser_old: Option<f64> = None;
     loop {
@@ -48,8 +52,15 @@ pub fn solve<P: Problem>(ev: &mut Counted<P>, r_tol: f64, mass_safety: f64, max_
             }
         }
         if a.residual <= r_tol {
-            exec.report.outcome = Outcome::Converged;
-            return;
+            // A descent can come to rest next to a saddle (SER did on every case of the
+            // controller race; ratio on the toggle's symmetric state past its bifurcation):
+            // end only where K has no negative pivot, else leave along the lowest mode, as
+            // `lbfgs` does, and descend again (`descent::settle`).
+            let r = ev.r().to_vec();
+            if settle(ev, state, &r, &mut mass, mass_safety, dtau, &mut escapes, exec) {
+                return;
+            }
+            continue;
         }
         if exec.report.nr_iterations >= max_steps {
             exec.report.outcome = Outcome::StepBudget;

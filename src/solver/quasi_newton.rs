@@ -19,11 +19,10 @@
 //! (whose dominant eigenvalue 1/(λ_min + σ) belongs to K's lowest eigenpair, λ_min < 0), and
 //! the state moves along ±x (the sign that does not raise Π to first order) by a doubling search
 //! on Π; then the descent goes on. So the method comes to rest only at a stable equilibrium,
-//! or reports the saddle after `MAX_ESCAPES` escapes.
+//! or reports the saddle after `descent::MAX_ESCAPES` escapes (`descent::settle`).
 
-use super::descent::{curvature_length, dot, factorize_shifted, lowest_mode, trial};
+use super::descent::{dot, factorize_shifted, settle, trial};
 use super::executor::Executor;
-use super::linear::Inertia;
 use super::problem::{Counted, Problem};
 use super::report::Outcome;
 use crate::model::state::State;
@@ -44,8 +43,6 @@ const ARMIJO_C1: f64 = 1e-4;
 const MAX_TRIALS: usize = 12;
 /// Doublings of an accepted full step while Π keeps falling almost linearly.
 const MAX_DOUBLINGS: usize = 6;
-/// Escapes from saddles before the saddle is reported.
-const MAX_ESCAPES: usize = 20;
 /// The first pseudo-time step Δτ (as PTC).
 const INITIAL_STEP: f64 = 1.0;
 /// Largest Δτ (as PTC).
@@ -113,31 +110,16 @@ pub fn solve<P: Problem>(ev: &mut Counted<P>, r_tol: f64, mass_safety: f64, max_
             return;
         }
         if residual <= r_tol {
-            match stability(ev, state, &mut mass, mass_safety, dtau) {
-                Stability::Stable(inertia) => {
-                    exec.report.final_inertia = Some(inertia);
-                    exec.report.outcome = Outcome::Converged;
-                    return;
-                }
-                Stability::Failed => {
-                    exec.report.outcome = Outcome::Diverged;
-                    return;
-                }
-                Stability::Saddle(inertia, x) => {
-                    if escapes == MAX_ESCAPES || !escape(ev, state, &r, &x) {
-                        exec.report.final_inertia = Some(inertia);
-                        exec.report.outcome = Outcome::Converged;
-                        return;
-                    }
-                    escapes += 1;
-                    let a = ev.residual(state);
-                    (residual, energy) = (a.residual, a.energy);
-                    r = ev.r().to_vec();
-                    memory = Memory::default();
-                    stale = true;
-                    continue;
-                }
+            if settle(ev, state, &r, &mut mass, mass_safety, dtau, &mut escapes, exec) {
+                return;
             }
+            // Escaped from a saddle: descend again from the moved state.
+            let a = ev.residual(state);
+            (residual, energy) = (a.residual, a.energy);
+            r = ev.r().to_vec();
+            memory = Memory::default();
+            stale = true;
+            continue;
         }
         if exec.report.nr_iterations >= max_steps {
             exec.report.outcome = Outcome::StepBudget;
@@ -222,64 +204,3 @@ pub fn solve<P: Problem>(ev: &mut Counted<P>, r_tol: f64, mass_safety: f64, max_
         }
     }
 }
-
-enum Stability {
-    Stable(Inertia),
-    /// Negative pivots, and the direction of the lowest eigenvalue.
-    Saddle(Inertia, Vec<f64>),
-    Failed,
-}
-
-/// Inertia of K at the state and, if it has negative pivots, its direction of negative curvature.
-fn stability<P: Problem>(ev: &mut Counted<P>, state: &State, mass: &mut [f64], mass_safety: f64, dtau: f64) -> Stability {
-    let a = ev.tangent(state);
-    let Ok(inertia) = ev.factorize() else { return Stability::Failed };
-    if !a.is_finite() {
-        return Stability::Failed;
-    }
-    if inertia.negative == 0 {
-        return Stability::Stable(inertia);
-    }
-    ev.gerschgorin_mass(mass_safety, mass);
-    match lowest_mode(ev, mass, 1.0 / dtau) {
-        Some((_, x)) => Stability::Saddle(inertia, x),
-        None => Stability::Failed,
-    }
-}
-/// Move the state along ±x (‖x‖_M = 1) while Π falls. x must have negative curvature,
-/// λ = xᵀKx < 0 with K the workspace's tangent at the state (an inverse iteration that has not
-/// separated the lowest mode may return a direction of positive curvature). The first length is
-/// `descent::curvature_length`, halved until Π falls and then doubled while it keeps falling;
-/// false when no move lowers Π.
-fn escape<P: Problem>(ev: &mut Counted<P>, state: &mut State, r: &[f64], x: &[f64]) -> bool {
-    let lambda = dot(x, &ev.tangent_times(x));
-    if !(lambda < 0.0) {
-        return false;
-    }
-    let sign = if dot(r, x) >= 0.0 { 1.0 } else { -1.0 };
-    let p: Vec<f64> = x.iter().map(|v| sign * v).collect();
-    let a = ev.residual(state);
-    let potential0 = ev.potential(state, a.energy);
-    let mut t = curvature_length(lambda, potential0);
-    let mut best = None;
-    for _ in 0..MAX_TRIALS {
-        let tr = trial(ev, state, &p, t);
-        if tr.potential < potential0 {
-            best = Some(tr);
-            break;
-        }
-        t *= 0.5;
-    }
-    let Some(mut best) = best else { return false };
-    for _ in 0..30 {
-        let tr = trial(ev, state, &p, 2.0 * t);
-        if !(tr.potential < best.potential) {
-            break;
-        }
-        best = tr;
-        t *= 2.0;
-    }
-    *state = best.state;
-    true
-}
-

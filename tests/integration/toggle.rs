@@ -5,7 +5,7 @@
 
 use wrinkle::model::state::State;
 use wrinkle::scene::toggle::Toggle;
-use wrinkle::solver::{solve, HybridSettings, Method, Outcome, SolverSettings};
+use wrinkle::solver::{solve, HybridSettings, Method, Outcome, PtcController, SolverSettings};
 
 fn settings(method: Method) -> SolverSettings {
     SolverSettings { method, hybrid: HybridSettings { r_tol_initial: 1e-5, u_tol_initial: 1e-5, ..HybridSettings::default() }, ..Default::default() }
@@ -140,12 +140,12 @@ fn an_iteration_cap_sends_the_hybrid_back_to_dr_with_tightened_tolerances() {
 }
 
 #[test]
-fn lbfgs_and_the_trust_region_leave_the_perfect_toggles_symmetric_saddle_for_a_stable_state() {
+fn the_descent_methods_leave_the_perfect_toggles_symmetric_saddle_for_a_stable_state() {
     // At 620 N the perfect toggle's symmetric equilibrium, reached by symmetric load-controlled
-    // Newton, is a saddle (past the antisymmetric bifurcation, about 550 N). L-BFGS and the
-    // trust region start at R ≈ 0 there: only a step along the direction of negative curvature
-    // can move them, and they must end on a stable equilibrium (no negative pivot) of lower
-    // potential Π = W − PᵀU.
+    // Newton, is a saddle (past the antisymmetric bifurcation, about 550 N). L-BFGS, the trust
+    // region and PTC (each step controller) start at R ≈ 0 there: only a step along the
+    // direction of negative curvature can move them, and they must end on a stable equilibrium
+    // (no negative pivot) of lower potential Π = W − PᵀU.
     use wrinkle::assembly::external_work;
     let t = Toggle::default().build().unwrap();
     let load = 620.0;
@@ -154,9 +154,11 @@ fn lbfgs_and_the_trust_region_leave_the_perfect_toggles_symmetric_saddle_for_a_s
     assert!(r.converged(), "symmetric Newton: {}", r.outcome);
     assert!(r.final_inertia.is_some_and(|i| i.negative >= 1), "the symmetric state is a saddle: {:?}", r.final_inertia);
     let saddle_potential = r.strain_energy - external_work(&t.model, &saddle, load);
-    for m in [Method::Lbfgs, Method::TrustRegion] {
+    let ptc = PtcController::ALL.map(|c| (Method::Ptc, c));
+    for (m, ptc_controller) in [(Method::Lbfgs, PtcController::Ratio), (Method::TrustRegion, PtcController::Ratio)].into_iter().chain(ptc) {
         let mut s = saddle.clone();
-        let q = solve(&t.model, &settings(m), &mut s, load).unwrap();
+        let q = solve(&t.model, &SolverSettings { ptc_controller, ..settings(m) }, &mut s, load).unwrap();
+        let m = format!("{m} ({ptc_controller:?})");
         let potential = q.strain_energy - external_work(&t.model, &s, load);
         eprintln!("saddle: apex {:.4} mm, Π {saddle_potential:.6}; {m}: {} apex {:.4} mm, Π {potential:.6}, {:?}, {} steps", t.apex_deflection(&saddle), q.outcome, t.apex_deflection(&s), q.final_inertia, q.nr_iterations);
         assert!(q.converged() && q.residual <= 1e-10, "{m}: {} at R = {}", q.outcome, q.residual);
