@@ -19,19 +19,18 @@
 //! Both, and switched evolution relaxation (Δτ ×‖r_old‖/‖r_new‖, Mulder & van Leer 1985), are
 //! `[solver] ptc_controller`; acceptance is the same for all three (README, PTC controllers).
 
-use super::descent::{dot, settle, tangent_iteration};
+use super::descent::{definite, dot, settle, tangent_iteration, MAX_REJECTIONS};
 use super::executor::Executor;
 use super::problem::{Counted, Problem};
 use super::report::Outcome;
 use super::settings::PtcController;
 use crate::model::state::State;
 
-/// The first pseudo-time step Δτ (DR's Δt = 1 with the same mass is its explicit analogue).
-const INITIAL_STEP: f64 = 1.0;
+/// The first pseudo-time step Δτ (DR's Δt = 1 with the same mass is its explicit analogue;
+/// `lbfgs`'s shift starts from it too).
+pub(super) const INITIAL_STEP: f64 = 1.0;
 /// Largest Δτ: M/Δτ is then far below K's round-off, and the step is Newton's.
-const MAX_STEP: f64 = 1e16;
-/// Rejections in a row before the solve gives up (Δτ has then shrunk by 4⁶⁰).
-const MAX_REJECTIONS: usize = 60;
+pub(super) const MAX_STEP: f64 = 1e16;
 
 /// Run PTC from `state` to R ≤ r_tol; steps are counted as Newton iterations of the report
 /// (each one tangent and at least one factorization), bounded by `max_steps`.
@@ -71,12 +70,8 @@ pub fn solve<P: Problem>(ev: &mut Counted<P>, r_tol: f64, mass_safety: f64, max_
         let r = ev.r().to_vec();
         // Try shifted steps until one is accepted.
         loop {
-            ev.shift_diagonal(&mass, 1.0 / dtau);
-            let factor = ev.factorize();
-            ev.shift_diagonal(&mass, -1.0 / dtau);
-            let definite = matches!(factor, Ok(i) if i.negative == 0);
             let mut accepted = false;
-            if definite {
+            if definite(ev, &mass, 1.0 / dtau) {
                 // r of the state, saved: trial evaluations overwrite the workspace's r.
                 let du = ev.solve_with(&r).to_vec();
                 let rdu: f64 = r.iter().zip(&du).map(|(a, b)| a * b).sum();

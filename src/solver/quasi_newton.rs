@@ -24,6 +24,7 @@
 use super::descent::{dot, factorize_shifted, settle, trial};
 use super::executor::Executor;
 use super::problem::{Counted, Problem};
+use super::ptc::{INITIAL_STEP, MAX_STEP};
 use super::report::Outcome;
 use crate::model::state::State;
 use std::collections::VecDeque;
@@ -43,10 +44,6 @@ const ARMIJO_C1: f64 = 1e-4;
 const MAX_TRIALS: usize = 12;
 /// Doublings of an accepted full step while Π keeps falling almost linearly.
 const MAX_DOUBLINGS: usize = 6;
-/// The first pseudo-time step Δτ (as PTC).
-const INITIAL_STEP: f64 = 1.0;
-/// Largest Δτ (as PTC).
-const MAX_STEP: f64 = 1e16;
 
 /// The L-BFGS memory of (s, y, 1/yᵀs).
 #[derive(Default)]
