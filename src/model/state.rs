@@ -24,6 +24,23 @@ impl State {
         }
     }
 
+    /// Take the constrained DOFs from `other` (a state of the same model): the translations
+    /// that are not free, and the triad of every node with a rotation that is not free (a
+    /// fixed rotation holds the triad it starts with, so a clamped edge's director must be the
+    /// model's own).
+    pub fn take_constrained(&mut self, model: &Model, other: &State) {
+        for n in 0..model.mesh.n_nodes() {
+            for k in UX..=UZ {
+                if model.dofs.equation(n, k).is_none() {
+                    self.displacement[n][k] = other.displacement[n][k];
+                }
+            }
+            if model.dofs.equation(n, ROT1).is_none() || model.dofs.equation(n, ROT2).is_none() {
+                self.triads[n] = other.triads[n];
+            }
+        }
+    }
+
     /// Set every prescribed translation to value × load factor.
     pub fn apply_prescribed(&mut self, model: &Model, load_factor: f64) {
         for n in 0..model.mesh.n_nodes() {

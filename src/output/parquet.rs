@@ -9,8 +9,9 @@ use std::path::Path;
 /// 1: wrinkle 0.2.0 and before (no such column); 2: the parameter registry (0.3.0); 3: the
 /// tension field's in-plane columns and issue 9's wrinkle metrics (0.4.0); 4: load paths,
 /// prestrain, weight and density, mesh files' load factor, the Cerda–Mahadevan wavelength
-/// (0.6.0); 5: `ptc_controller` (0.8.0; `relaxation`, added in 0.7.0, came without a bump).
-pub const SCHEMA_VERSION: u64 = 5;
+/// (0.6.0); 5: `ptc_controller` (0.8.0; `relaxation`, added in 0.7.0, came without a bump);
+/// 6: `grid_sequence` (0.9.0).
+pub const SCHEMA_VERSION: u64 = 6;
 
 fn encode_err(path: &Path, e: impl std::fmt::Display) -> OutputError {
     OutputError::Encode { path: path.to_path_buf(), message: e.to_string() }

@@ -200,3 +200,78 @@ impl Membrane {
         Ok((model, state))
     }
 }
+
+/// Interpolate an nx × ny grid's state (`mapped_grid` numbering) onto another grid of the same
+/// sheet, bilinearly in the grid coordinates (exact for a field bilinear in x and y): the
+/// displacements, and the directors renormalised, each node's triad rebuilt from its director
+/// by `Triad::from_director` (the elements' strains depend on the directors only; the triad's
+/// v₁, v₂ just carry the next rotation increments). For a grid sequence (`study::case`).
+pub fn interpolate_grid(from: &State, (cx, cy): (usize, usize), to: &mut State, (fx, fy): (usize, usize)) {
+    let id = |i: usize, j: usize| j * (cx + 1) + i;
+    // Cell index and local coordinate in [0, 1] of grid line k of n on the coarse grid's c.
+    let locate = |k: usize, n: usize, c: usize| {
+        let x = k as f64 * c as f64 / n as f64;
+        let i = (x.floor() as usize).min(c - 1);
+        (i, x - i as f64)
+    };
+    for j in 0..=fy {
+        let (jc, b) = locate(j, fy, cy);
+        for i in 0..=fx {
+            let (ic, a) = locate(i, fx, cx);
+            let corners = [((1.0 - a) * (1.0 - b), id(ic, jc)), (a * (1.0 - b), id(ic + 1, jc)), (a * b, id(ic + 1, jc + 1)), ((1.0 - a) * b, id(ic, jc + 1))];
+            let (mut u, mut d) = ([0.0; 3], [0.0; 3]);
+            for (w, n) in corners {
+                u = crate::vec3::axpy(u, w, from.displacement[n]);
+                d = crate::vec3::axpy(d, w, from.triads[n].v3);
+            }
+            let n = j * (fx + 1) + i;
+            to.displacement[n] = u;
+            to.triads[n] = crate::element::rotation::Triad::from_director(d);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::element::rotation::Triad;
+
+    /// A state on an nx × ny grid of the unit square from a displacement field and a director
+    /// field of the grid coordinates (x, y) ∈ [0, 1]².
+    fn grid_state(nx: usize, ny: usize, u: impl Fn(f64, f64) -> [f64; 3], d: impl Fn(f64, f64) -> [f64; 3]) -> State {
+        let mut s = State { displacement: Vec::new(), triads: Vec::new() };
+        for j in 0..=ny {
+            for i in 0..=nx {
+                let (x, y) = (i as f64 / nx as f64, j as f64 / ny as f64);
+                s.displacement.push(u(x, y));
+                s.triads.push(Triad::from_director(d(x, y)));
+            }
+        }
+        s
+    }
+
+    #[test]
+    fn grid_interpolation_is_exact_for_bilinear_fields_on_nested_and_other_grids() {
+        // A bilinear field (1, x, y, xy in each component) is reproduced exactly at every node
+        // of any finer grid; a uniform tilted director stays that director. Fails if a corner
+        // weight or the cell search is wrong (x and y swapped, the last cell overrun).
+        let u = |x: f64, y: f64| [1.0 + 2.0 * x - 3.0 * y + 0.5 * x * y, -0.25 * x + 4.0 * x * y, 0.1 - y + 2.0 * x * y];
+        let d = |_: f64, _: f64| [0.3, -0.2, 1.0];
+        let coarse = grid_state(3, 2, u, d);
+        for (fx, fy) in [(6, 4), (7, 5), (3, 2), (12, 9)] {
+            let mut fine = grid_state(fx, fy, |_, _| [f64::NAN; 3], |_, _| [0.0, 0.0, 1.0]);
+            interpolate_grid(&coarse, (3, 2), &mut fine, (fx, fy));
+            let exact = grid_state(fx, fy, u, d);
+            for (n, (a, b)) in fine.displacement.iter().zip(&exact.displacement).enumerate() {
+                for k in 0..3 {
+                    assert!((a[k] - b[k]).abs() <= 1e-13, "{fx} x {fy}, node {n}: {a:?} against {b:?}");
+                }
+            }
+            for (a, b) in fine.triads.iter().zip(&exact.triads) {
+                for k in 0..3 {
+                    assert!((a.v3[k] - b.v3[k]).abs() <= 1e-14 && (a.v1[k] - b.v1[k]).abs() <= 1e-14);
+                }
+            }
+        }
+    }
+}

@@ -411,6 +411,32 @@ pub static MAX_WALL_S: ParamDef = ParamDef {
     ..METHOD
 };
 
+fn grid_sequence_check(v: &Value, _: SceneKind) -> Result<(), String> {
+    match v {
+        Value::UInt(n) if *n > MAX_GRID_SEQUENCE => Err(format!("must be at most {MAX_GRID_SEQUENCE} (halvings of the mesh), got {n}")),
+        _ => Ok(()),
+    }
+}
+
+/// Most halvings `grid_sequence` takes (2⁶ = 64 times coarser along each side).
+pub const MAX_GRID_SEQUENCE: u64 = 6;
+
+/// Nested iteration (grid sequencing): the case is solved first on its mesh coarsened n times
+/// by 2 along each side, and each finer mesh starts from the coarser state, interpolated
+/// (`study::case`, `scene::membrane::interpolate_grid`).
+pub static GRID_SEQUENCE: ParamDef = ParamDef {
+    key: "grid_sequence",
+    column: Some("grid_sequence"),
+    kind: Kind::UInt,
+    doc: "membranes: solve first on the mesh with nx, ny halved n times and start each finer mesh from the coarser state, interpolated (0: no; counts and wall_s include every mesh)",
+    in_id: InId::IfNotDefault,
+    default: |_| Value::UInt(0),
+    check: grid_sequence_check,
+    applies: |s| s.membrane().is_some(),
+    label: Some("grid sequence"),
+    ..METHOD
+};
+
 /// History sampling.
 pub static HISTORY_STRIDE: ParamDef = ParamDef {
     key: "history_stride",
@@ -436,4 +462,4 @@ pub static VTU_STRIDE: ParamDef = ParamDef {
 };
 
 /// The `[solver]` parameters, in registry order (and `[output] vtu_stride`).
-pub static PARAMS: &[&ParamDef] = &[&METHOD, &ALPHA, &BETA, &R_TOL_INITIAL, &U_TOL_INITIAL, &R_TOL, &U_TOL, &NR_MAX_ITER, &MAX_STEPS, &LINE_SEARCH, &MAX_WALL_S, &HISTORY_STRIDE, &VTU_STRIDE, &RELAXATION, &PTC_CONTROLLER];
+pub static PARAMS: &[&ParamDef] = &[&METHOD, &ALPHA, &BETA, &R_TOL_INITIAL, &U_TOL_INITIAL, &R_TOL, &U_TOL, &NR_MAX_ITER, &MAX_STEPS, &LINE_SEARCH, &MAX_WALL_S, &HISTORY_STRIDE, &VTU_STRIDE, &RELAXATION, &PTC_CONTROLLER, &GRID_SEQUENCE];

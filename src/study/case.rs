@@ -100,6 +100,33 @@ pub struct CaseMetrics {
 }
 
 impl CaseMetrics {
+    /// Set the counts and wall time to what a solve spent.
+    fn set_spent(&mut self, report: &SolveReport) {
+        self.dr_steps = report.dr_steps as u64;
+        self.nr_iterations = report.nr_iterations as u64;
+        self.residual_evals = report.residual_evals as u64;
+        self.tangent_evals = report.tangent_evals as u64;
+        self.factorizations = report.factorizations as u64;
+        self.gate_checks = report.gate_checks as u64;
+        self.switches = report.switches.len() as u64;
+        self.wall_s = report.wall_s;
+    }
+
+    /// A row holding only what a solve spent.
+    fn spent(report: &SolveReport) -> CaseMetrics {
+        let mut row = CaseMetrics::setup_failed();
+        row.set_spent(report);
+        row
+    }
+
+    /// Add what another solve spent (its counts and wall time) to this row's.
+    fn add_spent(&mut self, other: &CaseMetrics) {
+        for (sum, earlier) in [(&mut self.dr_steps, other.dr_steps), (&mut self.nr_iterations, other.nr_iterations), (&mut self.residual_evals, other.residual_evals), (&mut self.tangent_evals, other.tangent_evals), (&mut self.factorizations, other.factorizations), (&mut self.gate_checks, other.gate_checks), (&mut self.switches, other.switches)] {
+            *sum += earlier;
+        }
+        self.wall_s += other.wall_s;
+    }
+
     /// Nothing measured yet: a case that could not be set up.
     pub fn setup_failed() -> CaseMetrics {
         CaseMetrics {
@@ -285,6 +312,9 @@ pub enum CaseError {
     /// The solver could not be set up.
     #[error(transparent)]
     Solver(#[from] crate::solver::SolverError),
+    /// A grid sequence's coarser meshes could not be built or solved.
+    #[error("{0}")]
+    GridSequence(String),
 }
 
 /// A built scene: model, start state and how to measure it.
@@ -397,6 +427,9 @@ pub fn run_case(case: &Case, section_at: Option<f64>) -> (CaseResult, Option<Cas
     let mut result = CaseResult { metrics: total.clone(), history: Vec::new(), fields: None, path: Vec::new(), snapshots: Vec::new() };
     let mut carried: Option<(State, State)> = None;
     let mut offset = 0u64;
+    let sequence = case.params.usize(&crate::solver::settings::GRID_SEQUENCE);
+    // What the coarse meshes of a grid sequence spent (counts and wall time).
+    let mut coarse = CaseMetrics::setup_failed();
     for (k, &level) in levels.iter().enumerate() {
         let params = crate::scene::at_level(&case.params, level);
         let (built, load_factor) = match build(&params, section_at, case.mesh_file.as_deref()) {
@@ -405,6 +438,13 @@ pub fn run_case(case: &Case, section_at: Option<f64>) -> (CaseResult, Option<Cas
         };
         let Built { model, start, probe } = built;
         let mut state = match carried.take() {
+            None if k == 0 && sequence > 0 => {
+                let Probe::Membrane { nx, ny, .. } = probe else { unreachable!("grid_sequence applies to the membrane scenes only") };
+                match sequenced_start(&params, sequence, (nx, ny), &start, &model, load_factor, &case.solver, &mut coarse) {
+                    Ok(s) => s,
+                    Err(e) => return (CaseResult { metrics: total, ..result }, Some(e)),
+                }
+            }
             None => start.clone(),
             Some((previous, previous_start)) => {
                 let mut s = previous;
@@ -434,12 +474,7 @@ pub fn run_case(case: &Case, section_at: Option<f64>) -> (CaseResult, Option<Cas
         offset = result.history.last().map_or(offset, |h| h.step + 1);
         // The summary row: this level's state, the counts and time of every level so far.
         let mut summed = row.clone();
-        if k > 0 {
-            for (sum, earlier) in [(&mut summed.dr_steps, total.dr_steps), (&mut summed.nr_iterations, total.nr_iterations), (&mut summed.residual_evals, total.residual_evals), (&mut summed.tangent_evals, total.tangent_evals), (&mut summed.factorizations, total.factorizations), (&mut summed.gate_checks, total.gate_checks), (&mut summed.switches, total.switches)] {
-                *sum += earlier;
-            }
-            summed.wall_s += total.wall_s;
-        }
+        summed.add_spent(if k > 0 { &total } else { &coarse });
         total = summed;
         if with_path {
             result.path.push(LevelResult { load: level, metrics: row.clone(), state: state.clone(), stresses: stresses.clone() });
@@ -453,6 +488,52 @@ pub fn run_case(case: &Case, section_at: Option<f64>) -> (CaseResult, Option<Cas
         carried = Some((state, start));
     }
     (result, None)
+}
+
+/// The start of a case solved by nested iteration (`[solver] grid_sequence = n`; grid
+/// sequencing, Briggs, Henson & McCormick 2000, "A multigrid tutorial", §3): the case is
+/// solved on its nx × ny mesh halved n times (integer division), each finer mesh started from
+/// the coarser equilibrium (`interpolated_start`). Why: most of a descent's steps go into the
+/// wrinkle pattern's slow rearrangement, which a coarse mesh does at a fraction of the cost,
+/// and the next coarser mesh's pattern is close to the fine one (2 mm against 1 mm: 15.7
+/// against 15.4 mm central spacing, README). Every mesh gets the case's imperfection (on its
+/// own nodes, from the same seed) and the fine mesh solves its own equilibrium: the result is
+/// an equilibrium of the case's model, reached from another start. Each mesh's solve has the
+/// case's budgets (`max_wall_s` each); what the coarse solves spent is added to `spent`.
+#[allow(clippy::too_many_arguments)]
+fn sequenced_start(params: &crate::param::Params, halvings: usize, (nx, ny): (usize, usize), fine_start: &State, fine: &Model, load_factor: f64, solver: &crate::solver::SolverSettings, spent: &mut CaseMetrics) -> Result<State, CaseError> {
+    let meshes: Vec<(usize, usize)> = (1..=halvings).rev().map(|k| (nx >> k, ny >> k)).collect();
+    if let Some(&(cx, cy)) = meshes.first().filter(|(cx, cy)| *cx < 1 || *cy < 1) {
+        return Err(CaseError::GridSequence(format!("[solver] grid_sequence = {halvings} halves the {nx} x {ny} mesh to {cx} x {cy}: fewer than one element along a side")));
+    }
+    let mut previous: Option<(State, (usize, usize))> = None;
+    for (cx, cy) in meshes {
+        let mut q = params.clone();
+        q.set(&crate::scene::NX, Value::UInt(cx as u64));
+        q.set(&crate::scene::NY, Value::UInt(cy as u64));
+        let (Built { model, start, .. }, lf) = build(&q, None, None)?;
+        let mut state = interpolated_start(previous.as_ref(), &start, &model, (cx, cy), lf);
+        let report = solve(&model, solver, &mut state, lf)?;
+        spent.add_spent(&CaseMetrics::spent(&report));
+        if !state.is_finite() {
+            return Err(CaseError::GridSequence(format!("[solver] grid_sequence: the solve on the coarser {cx} x {cy} mesh ended {} with a state that is not finite", report.outcome.name())));
+        }
+        previous = Some((state, (cx, cy)));
+    }
+    Ok(interpolated_start(previous.as_ref(), fine_start, fine, (nx, ny), load_factor))
+}
+
+/// A mesh's start from a coarser mesh's state (None: its own start): interpolated bilinearly
+/// (`membrane::interpolate_grid`), with the mesh's own constrained DOFs
+/// (`State::take_constrained`) and prescribed edge motion.
+fn interpolated_start(coarser: Option<&(State, (usize, usize))>, start: &State, model: &Model, mesh: (usize, usize), load_factor: f64) -> State {
+    let mut state = start.clone();
+    if let Some((from, from_mesh)) = coarser {
+        crate::scene::membrane::interpolate_grid(from, *from_mesh, &mut state, mesh);
+        state.take_constrained(model, start);
+        state.apply_prescribed(model, load_factor);
+    }
+    state
 }
 
 /// The out-of-plane metrics of a sheet from its current z and a section profile; the crest
@@ -491,16 +572,9 @@ fn measure(params: &crate::param::Params, model: &Model, state: &State, probe: &
     // one: an outcome of its own.
     row.outcome = if report.converged_unstable() { "converged_unstable".into() } else { report.outcome.name().into() };
     row.unstable = report.converged().then(|| report.converged_unstable());
-    row.dr_steps = report.dr_steps as u64;
-    row.nr_iterations = report.nr_iterations as u64;
-    row.residual_evals = report.residual_evals as u64;
-    row.tangent_evals = report.tangent_evals as u64;
-    row.factorizations = report.factorizations as u64;
-    row.gate_checks = report.gate_checks as u64;
-    row.switches = report.switches.len() as u64;
+    row.set_spent(report);
     row.negative_pivots = report.final_inertia.map(|i| i.negative as u64);
     row.residual = report.residual;
-    row.wall_s = report.wall_s;
     row.strain_energy_mJ = report.strain_energy.is_finite().then_some(report.strain_energy);
     let finite = state.is_finite();
     let stresses = if finite { element_stresses(model, state) } else { Vec::new() };

@@ -188,6 +188,37 @@ fn a_sheet_with_one_equilibrium_reaches_it_by_any_load_path() {
 }
 
 #[test]
+fn a_grid_sequence_ends_where_a_direct_solve_ends_and_counts_every_mesh() {
+    // Invariant: the thick, lightly sheared sheet of the load-path test has one equilibrium,
+    // so a case solved first on its mesh halved (12 x 4), then from that state interpolated
+    // onto 24 x 8, must end where the direct 24 x 8 solve ends. Its row counts both meshes:
+    // the 12 x 4 case's iterations plus the fine solve's (its history rows). Fails if the
+    // sequence reports the coarse mesh's state or drops the coarse mesh's counts.
+    let base = "name = \"g\"\nscene = \"shear\"\n[geometry]\nthickness = 2.0\n[load]\ndelta = 0.15\nprestrain = 0.001\n[solver]\nmethod = \"newton\"\n";
+    let (direct, e1) = wrinkle::study::case::run_case(&case_of(&format!("{base}[mesh]\nnx = 24\nny = 8\n")), None);
+    let (coarse, e2) = wrinkle::study::case::run_case(&case_of(&format!("{base}[mesh]\nnx = 12\nny = 4\n")), None);
+    let (seq, e3) = wrinkle::study::case::run_case(&case_of(&format!("{base}grid_sequence = 1\n[mesh]\nnx = 24\nny = 8\n")), None);
+    assert!(e1.is_none() && e2.is_none() && e3.is_none(), "{e1:?} {e2:?} {e3:?}");
+    assert!(direct.metrics.converged && coarse.metrics.converged && seq.metrics.converged);
+    assert_eq!(seq.metrics.n_elements, 24 * 8);
+    let (a, b, c) = (seq.metrics.strain_energy_mJ.unwrap(), direct.metrics.strain_energy_mJ.unwrap(), coarse.metrics.strain_energy_mJ.unwrap());
+    println!("sequenced {a:.12e} mJ, direct {b:.12e} mJ, 12 x 4 {c:.12e} mJ");
+    assert!((a - b).abs() <= 1e-8 * b.abs(), "sequenced {a} mJ, direct {b} mJ");
+    assert!((c - b).abs() > 1e-6 * b.abs(), "the two meshes must differ for the check to mean anything");
+    let fine_iterations = seq.history.iter().filter(|h| h.event.is_none()).count() as u64;
+    assert_eq!(seq.metrics.nr_iterations, coarse.metrics.nr_iterations + fine_iterations);
+    assert!(seq.metrics.factorizations > coarse.metrics.factorizations);
+}
+
+#[test]
+fn a_grid_sequence_that_halves_a_mesh_below_one_element_is_a_setup_failure() {
+    let (result, err) = wrinkle::study::case::run_case(&case_of("name = \"g\"\nscene = \"shear\"\n[mesh]\nnx = 8\nny = 2\n[solver]\ngrid_sequence = 2\n"), None);
+    let msg = err.expect("an error").to_string();
+    assert!(msg.contains("grid_sequence = 2") && msg.contains("8 x 2") && msg.contains("2 x 0"), "{msg}");
+    assert_eq!(result.metrics.outcome, "setup_failed");
+}
+
+#[test]
 fn a_prestrain_without_poisson_contraction_gives_the_closed_form_reaction() {
     // With ν = 0 the prestrained sheet is in homogeneous uniaxial stress along y: Green strain
     // E_yy = ε + ε²/2, S_yy = E E_yy, and the moved edge carries (1 + ε) S_yy t lx along y.
