@@ -104,8 +104,8 @@ impl Membrane {
     ///   1 mm (380 × 128; 30 min per case here, sharing the machine), not shown converged.
     ///   On ensemble means (0.7.0, five seeds, lbfgs, `studies/ensemble-mesh-*.toml`): shear
     ///   2 mm is +2.1 % in central spacing but +7.7 % in central amplitude against 1 mm;
-    ///   tension 2.5 mm is +19 % and +13 % against 1.25 mm (no ensemble at 0.625 mm). Both
-    ///   defaults stay.
+    ///   tension 2.5 mm is +19 % and +13 % against 1.25 mm, and (0.9.0, five seeds at
+    ///   0.625 mm) 1.25 mm is +7.1 % and +6.2 % against 0.625 mm. Both defaults stay.
     ///   With MITC4 no mesh up to 0.5 mm was within 5 % of it in wavelength (1 mm: +27 %):
     ///   a study that names `kind = "mitc4"` should name its mesh too. The paper's 95 × 32
     ///   stays what `Membrane::shear()` builds and what `studies/paper-shear.toml` names.
