@@ -142,14 +142,27 @@ fn method_columns() -> Vec<&'static str> {
     std::iter::once("method").chain(labelled).collect()
 }
 
-/// The parameters whose values differ across the cases (one pass over them).
+/// The parameters whose values differ across the cases (one pass over them), compared by key:
+/// a parameter that enters the id only when not at its default (`InId::IfNotDefault`, e.g.
+/// `grid_sequence`) is missing from some cases' lists, so positions do not line up.
 fn varying(all: &[&Case]) -> Vec<&'static str> {
     let Some(first) = all.first().map(|f| f.parameters()) else { return Vec::new() };
     let mut out: Vec<&'static str> = Vec::new();
+    let mut note = |k: &'static str| {
+        if !out.contains(&k) {
+            out.push(k);
+        }
+    };
     for c in &all[1..] {
-        for ((k, v), (_, v0)) in c.parameters().iter().zip(&first) {
-            if v != v0 && !out.contains(k) {
-                out.push(k);
+        let p = c.parameters();
+        for (k, v) in &p {
+            if first.iter().find(|(k0, _)| k0 == k).map(|(_, v0)| v0) != Some(v) {
+                note(k);
+            }
+        }
+        for (k0, _) in &first {
+            if !p.iter().any(|(k, _)| k == k0) {
+                note(k0);
             }
         }
     }

@@ -507,3 +507,22 @@ fn the_stretched_sheet_reports_cerda_and_mahadevans_wavelength() {
     let (r, _) = wrinkle::study::case::run_case(&parse(&text("shear")).unwrap().cases()[0], None);
     assert_eq!(r.metrics.cerda_mahadevan_mm, None);
 }
+
+/// A study that sweeps `grid_sequence` (a key that enters the id only when not 0): the summary
+/// has the column, and the report's group labels tell the two groups apart. Fails with the
+/// report's old positional comparison of the cases' parameter lists, which missed it.
+#[test]
+fn a_grid_sequence_sweep_is_a_column_and_labels_its_groups() {
+    let s = parse("name = \"gs\"\nscene = \"shear\"\n[mesh]\nnx = 16\nny = 4\n[imperfection]\nseed = [1, 2]\n[solver]\nmethod = \"lbfgs\"\ngrid_sequence = [0, 1]\n[output]\nfields = false\n").unwrap();
+    let out = tmp("grid-sequence");
+    let st = study::run(&s, &opts(&out, 2)).unwrap();
+    assert_eq!(st.ran, 4);
+    let df = wrinkle::output::parquet::read(&out.join("summary.parquet")).unwrap();
+    let mut g: Vec<u64> = df.column("grid_sequence").unwrap().u64().unwrap().into_no_null_iter().collect();
+    g.sort();
+    assert_eq!(g, [0, 0, 1, 1]);
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    let groups = report.split("## Monte Carlo: groups").nth(1).expect("a groups table");
+    assert!(groups.contains("grid_sequence=1"), "{groups}");
+    let _ = std::fs::remove_dir_all(out);
+}
