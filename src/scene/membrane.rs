@@ -214,10 +214,11 @@ pub fn interpolate_grid(from: &State, (cx, cy): (usize, usize), to: &mut State, 
         let i = (x.floor() as usize).min(c - 1);
         (i, x - i as f64)
     };
+    // Every row of the target grid meets the same columns: locate them once.
+    let columns: Vec<(usize, f64)> = (0..=fx).map(|i| locate(i, fx, cx)).collect();
     for j in 0..=fy {
         let (jc, b) = locate(j, fy, cy);
-        for i in 0..=fx {
-            let (ic, a) = locate(i, fx, cx);
+        for (i, &(ic, a)) in columns.iter().enumerate() {
             let corners = [((1.0 - a) * (1.0 - b), id(ic, jc)), (a * (1.0 - b), id(ic + 1, jc)), (a * b, id(ic + 1, jc + 1)), ((1.0 - a) * b, id(ic, jc + 1))];
             let (mut u, mut d) = ([0.0; 3], [0.0; 3]);
             for (w, n) in corners {

@@ -419,7 +419,7 @@ fn grid_sequence_check(v: &Value, _: SceneKind) -> Result<(), String> {
 }
 
 /// Most halvings `grid_sequence` takes (2⁶ = 64 times coarser along each side).
-pub const MAX_GRID_SEQUENCE: u64 = 6;
+const MAX_GRID_SEQUENCE: u64 = 6;
 
 /// Nested iteration (grid sequencing): the case is solved first on its mesh coarsened n times
 /// by 2 along each side, and each finer mesh starts from the coarser state, interpolated

@@ -439,8 +439,12 @@ pub fn run_case(case: &Case, section_at: Option<f64>) -> (CaseResult, Option<Cas
         let Built { model, start, probe } = built;
         let mut state = match carried.take() {
             None if k == 0 && sequence > 0 => {
-                let Probe::Membrane { nx, ny, .. } = probe else { unreachable!("grid_sequence applies to the membrane scenes only") };
-                match sequenced_start(&params, sequence, (nx, ny), &start, &model, load_factor, &case.solver, &mut coarse) {
+                // The study file refuses the key elsewhere; a case built in code gets an error.
+                let sequenced = match probe {
+                    Probe::Membrane { nx, ny, .. } => sequenced_start(&params, sequence, (nx, ny), &start, &model, load_factor, &case.solver, &mut coarse),
+                    _ => Err(CaseError::GridSequence("[solver] grid_sequence applies to the built-in membranes only".into())),
+                };
+                match sequenced {
                     Ok(s) => s,
                     Err(e) => return (CaseResult { metrics: total, ..result }, Some(e)),
                 }
