@@ -107,7 +107,7 @@ pub fn solve<P: Problem>(ev: &mut Counted<P>, r_tol: f64, mass_safety: f64, max_
             return;
         }
         if residual <= r_tol {
-            if settle(ev, state, &r, &mut mass, mass_safety, dtau, &mut escapes, exec) {
+            if settle(ev, state, false, &r, &mut mass, mass_safety, dtau, &mut escapes, exec) {
                 return;
             }
             // Escaped from a saddle: descend again from the moved state.

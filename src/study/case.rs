@@ -511,6 +511,9 @@ fn sequenced_start(params: &crate::param::Params, halvings: usize, (nx, ny): (us
         return Err(CaseError::GridSequence(format!("[solver] grid_sequence = {halvings} halves the {nx} x {ny} mesh to {cx} x {cy}: fewer than one element along a side")));
     }
     let mut previous: Option<(State, (usize, usize))> = None;
+    // The coarse solves' states along the way are not written (the ParaView series is the
+    // case's own mesh's), so they are not kept.
+    let solver = &crate::solver::SolverSettings { snapshot_stride: 0, ..solver.clone() };
     for (cx, cy) in meshes {
         let mut q = params.clone();
         q.set(&crate::scene::NX, Value::UInt(cx as u64));

@@ -45,6 +45,11 @@ fn dr_and_the_hybrid_reach_the_stable_far_branch_of_the_hinged_roof() {
         assert!(r.converged(), "{m}: {}", r.outcome);
         assert_eq!(r.final_inertia.map(|i| i.negative), Some(0), "{m}: stable");
         assert!(((w - reference) / reference).abs() < 0.02, "{m}: {w}");
+        if st.method == Method::Ptc {
+            // One tangent per PTC iteration, and the end's stability check reuses the last:
+            // the accepted steps and the one at R ≤ r_tol (no escape from a saddle here).
+            assert_eq!(r.tangent_evals, r.nr_iterations + 1, "{m}: tangents");
+        }
     }
     // Plain Newton with the whole load in one step, past the limit point (P/Pmax = 1), does not
     // reach the stable far branch: it stops without converging or converges elsewhere. This is
