@@ -363,12 +363,14 @@ pub static LINE_SEARCH: ParamDef = ParamDef {
     ..METHOD
 };
 
-/// The relaxations the hybrid may pair with its Newton phases, by study name.
-const RELAXATIONS: [(&str, Damping); 3] = [("kinetic", Damping::Kinetic), ("adaptive", Damping::Adaptive), ("fire", Damping::Fire)];
+/// The relaxations the hybrid may pair with its Newton phases, indexed like their study names
+/// `RELAXATION_NAMES` (the choices of `RELAXATION`).
+const RELAXATIONS: [Damping; 3] = [Damping::Kinetic, Damping::Adaptive, Damping::Fire];
+const RELAXATION_NAMES: &[&str] = &["kinetic", "adaptive", "fire"];
 
 fn relaxation_of(p: &Params) -> Damping {
     let name = p.text(&RELAXATION);
-    RELAXATIONS.iter().find(|(n, _)| *n == name).map_or(Damping::Kinetic, |(_, d)| *d)
+    RELAXATION_NAMES.iter().position(|n| *n == name).map_or(Damping::Kinetic, |i| RELAXATIONS[i])
 }
 
 /// The hybrid's DR phases (issue 10, item 4: the hybrid composed of any relaxation and either
@@ -376,10 +378,10 @@ fn relaxation_of(p: &Params) -> Damping {
 pub static RELAXATION: ParamDef = ParamDef {
     key: "relaxation",
     column: Some("relaxation"),
-    kind: Kind::Choice(&["kinetic", "adaptive", "fire"]),
+    kind: Kind::Choice(RELAXATION_NAMES),
     doc: "hybrid: the damping of its DR phases, kinetic (the paper's), adaptive or fire",
     in_id: InId::IfNotDefault,
-    default: |_| Value::Text("kinetic"),
+    default: |_| Value::Text(RELAXATION_NAMES[0]),
     relevant: |p| p.text(&METHOD) == Method::Hybrid.name(),
     label: Some("relaxation"),
     ..METHOD
@@ -463,3 +465,23 @@ pub static VTU_STRIDE: ParamDef = ParamDef {
 
 /// The `[solver]` parameters, in registry order (and `[output] vtu_stride`).
 pub static PARAMS: &[&ParamDef] = &[&METHOD, &ALPHA, &BETA, &R_TOL_INITIAL, &U_TOL_INITIAL, &R_TOL, &U_TOL, &NR_MAX_ITER, &MAX_STEPS, &LINE_SEARCH, &MAX_WALL_S, &HISTORY_STRIDE, &VTU_STRIDE, &RELAXATION, &PTC_CONTROLLER, &GRID_SEQUENCE];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_relaxation_name_gives_the_damping_of_that_name() {
+        // The study names and the dampings are two lists kept side by side: each name must
+        // select the damping it names (Debug name, lower case), and "kinetic" is the default.
+        assert_eq!(RELAXATIONS.len(), RELAXATION_NAMES.len());
+        let mut p = Params::defaults(SceneKind::Shear);
+        p.set(&METHOD, Value::Text(Method::Hybrid.name()));
+        assert_eq!(SolverSettings::from_params(&p).hybrid.relaxation, Damping::Kinetic);
+        for name in RELAXATION_NAMES {
+            p.set(&RELAXATION, Value::Text(name));
+            let damping = SolverSettings::from_params(&p).hybrid.relaxation;
+            assert_eq!(format!("{damping:?}").to_lowercase(), *name);
+        }
+    }
+}
