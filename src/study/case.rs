@@ -97,6 +97,9 @@ pub struct CaseMetrics {
     /// Cerda & Mahadevan's (2003) wavelength of the stretched sheet, λ = (2π L t)^½ /
     /// (3(1−ν²)γ)^¼, L = lx, γ = δ/lx, mm: a scaling law to take ratios against (tension).
     pub cerda_mahadevan_mm: Option<f64>,
+    /// Why the case could not be set up (outcome `setup_failed`), as printed: with the file,
+    /// line and key where the study gives them.
+    pub error: Option<String>,
 }
 
 impl CaseMetrics {
@@ -168,6 +171,7 @@ impl CaseMetrics {
             membrane_energy_mJ: None,
             bending_energy_mJ: None,
             cerda_mahadevan_mm: None,
+            error: None,
         }
     }
 
@@ -213,6 +217,7 @@ impl CaseMetrics {
             ("membrane_energy_mJ", Cell::F64(self.membrane_energy_mJ)),
             ("bending_energy_mJ", Cell::F64(self.bending_energy_mJ)),
             ("cerda_mahadevan_mm", Cell::F64(self.cerda_mahadevan_mm)),
+            ("error", Cell::Str(self.error.clone())),
         ]
     }
 }

@@ -282,6 +282,7 @@ pub fn run(study: &Study, opts: &RunOptions) -> Result<RunStats, StudyError> {
         if let Some(e) = &err {
             setup.fetch_add(1, Ordering::Relaxed);
             result.metrics.outcome = "setup_failed".into();
+            result.metrics.error = Some(e.to_string());
             if !opts.quiet {
                 let line = format!("case {}: set-up failed: {e}", case.id);
                 match &bar {

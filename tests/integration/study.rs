@@ -526,3 +526,26 @@ fn a_grid_sequence_sweep_is_a_column_and_labels_its_groups() {
     assert!(groups.contains("grid_sequence=1"), "{groups}");
     let _ = std::fs::remove_dir_all(out);
 }
+
+/// A case that cannot be set up keeps its reason in the summary (`error`), so a campaign run
+/// with `--quiet` still says why; the cases that ran have none. Here `grid_sequence = 2`
+/// halves the 8 × 2 mesh to 2 × 0.
+#[test]
+fn a_set_up_failure_is_a_row_with_its_reason_and_the_other_cases_run() {
+    let s = parse("name = \"err\"\nscene = \"shear\"\n[mesh]\nnx = 8\nny = 2\n[solver]\nmethod = \"newton\"\ngrid_sequence = [0, 2]\n[output]\nfields = false\n").unwrap();
+    let out = tmp("setup-error");
+    let st = study::run(&s, &opts(&out, 2)).unwrap();
+    assert_eq!((st.ran, st.setup_failed), (2, 1));
+    let df = wrinkle::output::parquet::read(&out.join("summary.parquet")).unwrap().sort(["grid_sequence"], Default::default()).unwrap();
+    let text = |c: &str| -> Vec<Option<String>> {
+        let col = df.column(c).unwrap().str().unwrap().clone();
+        (0..col.len()).map(|i| col.get(i).map(str::to_string)).collect()
+    };
+    let (outcome, error) = (text("outcome"), text("error"));
+    assert_eq!(outcome[1].as_deref(), Some("setup_failed"));
+    assert_ne!(outcome[0].as_deref(), Some("setup_failed"));
+    assert_eq!(error[0], None);
+    let reason = error[1].clone().expect("a reason");
+    assert!(reason.contains("grid_sequence = 2") && reason.contains("2 x 0"), "{reason}");
+    let _ = std::fs::remove_dir_all(out);
+}
