@@ -161,14 +161,10 @@ enum Stability {
     Failed,
 }
 
-/// Inertia of K at the state and, if it has negative pivots, its direction of negative
-/// curvature. `assembled`: the workspace's tangent is already the state's, and finite.
-fn stability<P: Problem>(ev: &mut Counted<P>, state: &State, assembled: bool, mass: &mut [f64], mass_safety: f64, dtau: f64) -> Stability {
-    let finite = assembled || ev.tangent(state).is_finite();
+/// Inertia of K (the workspace's tangent, the state's) and, if it has negative pivots, its
+/// direction of negative curvature.
+fn stability<P: Problem>(ev: &mut Counted<P>, mass: &mut [f64], mass_safety: f64, dtau: f64) -> Stability {
     let Ok(inertia) = ev.factorize() else { return Stability::Failed };
-    if !finite {
-        return Stability::Failed;
-    }
     if inertia.negative == 0 {
         return Stability::Stable(inertia);
     }
@@ -184,12 +180,11 @@ fn stability<P: Problem>(ev: &mut Counted<P>, state: &State, assembled: bool, ma
 /// (converged, stable), the check failed (diverged), or it is a saddle that `MAX_ESCAPES`
 /// escapes have not left or that no move along its lowest mode leaves (converged, on the
 /// saddle). False after an escape (`escapes` counts them): the state has moved along the
-/// negative curvature and the method descends again from it. `assembled`: the workspace's
-/// tangent is already the state's and finite (PTC's iteration has just assembled it), so it
-/// is not assembled again.
+/// negative curvature and the method descends again from it. The workspace must hold the
+/// state's tangent, finite (PTC's iteration has it; `lbfgs` assembles it first).
 #[allow(clippy::too_many_arguments)]
-pub fn settle<P: Problem>(ev: &mut Counted<P>, state: &mut State, assembled: bool, r: &[f64], mass: &mut [f64], mass_safety: f64, dtau: f64, escapes: &mut usize, exec: &mut Executor) -> bool {
-    match stability(ev, state, assembled, mass, mass_safety, dtau) {
+pub fn settle<P: Problem>(ev: &mut Counted<P>, state: &mut State, r: &[f64], mass: &mut [f64], mass_safety: f64, dtau: f64, escapes: &mut usize, exec: &mut Executor) -> bool {
+    match stability(ev, mass, mass_safety, dtau) {
         Stability::Stable(inertia) => {
             exec.report.final_inertia = Some(inertia);
             exec.report.outcome = Outcome::Converged;

@@ -55,9 +55,9 @@ pub fn solve<P: Problem>(ev: &mut Counted<P>, r_tol: f64, mass_safety: f64, max_
             // controller race; ratio on the toggle's symmetric state past its bifurcation):
             // end only where K has no negative pivot, else leave along the lowest mode, as
             // `lbfgs` does, and descend again (`descent::settle`).
-            // The tangent of this iteration is the state's (tangent_iteration checked it).
+            // The workspace holds this state's tangent (tangent_iteration checked it).
             let r = ev.r().to_vec();
-            if settle(ev, state, true, &r, &mut mass, mass_safety, dtau, &mut escapes, exec) {
+            if settle(ev, state, &r, &mut mass, mass_safety, dtau, &mut escapes, exec) {
                 return;
             }
             continue;

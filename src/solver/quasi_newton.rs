@@ -107,7 +107,12 @@ pub fn solve<P: Problem>(ev: &mut Counted<P>, r_tol: f64, mass_safety: f64, max_
             return;
         }
         if residual <= r_tol {
-            if settle(ev, state, false, &r, &mut mass, mass_safety, dtau, &mut escapes, exec) {
+            // `settle` works on the state's tangent (the last evaluation was a residual).
+            if !ev.tangent(state).is_finite() {
+                exec.report.outcome = Outcome::Diverged;
+                return;
+            }
+            if settle(ev, state, &r, &mut mass, mass_safety, dtau, &mut escapes, exec) {
                 return;
             }
             // Escaped from a saddle: descend again from the moved state.

@@ -233,7 +233,7 @@ impl SolverSettings {
             method,
             r_tol: p.f64(&R_TOL),
             u_tol: p.f64(&U_TOL),
-            hybrid: HybridSettings { r_tol_initial: p.f64(&R_TOL_INITIAL), u_tol_initial: p.f64(&U_TOL_INITIAL), alpha: p.f64(&ALPHA), beta: p.f64(&BETA), step, relaxation: relaxation_of(p), ..d.hybrid },
+            hybrid: HybridSettings { r_tol_initial: p.f64(&R_TOL_INITIAL), u_tol_initial: p.f64(&U_TOL_INITIAL), alpha: p.f64(&ALPHA), beta: p.f64(&BETA), step, relaxation: Damping::from_name(p.text(&RELAXATION)).unwrap_or(Damping::Kinetic), ..d.hybrid },
             budget: Budget { max_steps: p.usize(&MAX_STEPS), max_iterations: p.usize(&NR_MAX_ITER), max_wall_s: p.f64(&MAX_WALL_S) },
             history_stride: p.usize(&HISTORY_STRIDE),
             snapshot_stride: p.usize(&VTU_STRIDE),
@@ -363,25 +363,16 @@ pub static LINE_SEARCH: ParamDef = ParamDef {
     ..METHOD
 };
 
-/// The relaxations the hybrid may pair with its Newton phases, indexed like their study names
-/// `RELAXATION_NAMES` (the choices of `RELAXATION`).
-const RELAXATIONS: [Damping; 3] = [Damping::Kinetic, Damping::Adaptive, Damping::Fire];
-const RELAXATION_NAMES: &[&str] = &["kinetic", "adaptive", "fire"];
-
-fn relaxation_of(p: &Params) -> Damping {
-    let name = p.text(&RELAXATION);
-    RELAXATION_NAMES.iter().position(|n| *n == name).map_or(Damping::Kinetic, |i| RELAXATIONS[i])
-}
 
 /// The hybrid's DR phases (issue 10, item 4: the hybrid composed of any relaxation and either
 /// Newton step; kinetic as in the paper).
 pub static RELAXATION: ParamDef = ParamDef {
     key: "relaxation",
     column: Some("relaxation"),
-    kind: Kind::Choice(RELAXATION_NAMES),
+    kind: Kind::Choice(Damping::NAMES),
     doc: "hybrid: the damping of its DR phases, kinetic (the paper's), adaptive or fire",
     in_id: InId::IfNotDefault,
-    default: |_| Value::Text(RELAXATION_NAMES[0]),
+    default: |_| Value::Text(Damping::Kinetic.name()),
     relevant: |p| p.text(&METHOD) == Method::Hybrid.name(),
     label: Some("relaxation"),
     ..METHOD
@@ -474,11 +465,11 @@ mod tests {
     fn every_relaxation_name_gives_the_damping_of_that_name() {
         // The study names and the dampings are two lists kept side by side: each name must
         // select the damping it names (Debug name, lower case), and "kinetic" is the default.
-        assert_eq!(RELAXATIONS.len(), RELAXATION_NAMES.len());
+        assert_eq!(Damping::ALL.len(), Damping::NAMES.len());
         let mut p = Params::defaults(SceneKind::Shear);
         p.set(&METHOD, Value::Text(Method::Hybrid.name()));
         assert_eq!(SolverSettings::from_params(&p).hybrid.relaxation, Damping::Kinetic);
-        for name in RELAXATION_NAMES {
+        for name in Damping::NAMES {
             p.set(&RELAXATION, Value::Text(name));
             let damping = SolverSettings::from_params(&p).hybrid.relaxation;
             assert_eq!(format!("{damping:?}").to_lowercase(), *name);
