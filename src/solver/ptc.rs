@@ -7,8 +7,9 @@
 //! falls; otherwise Δτ shrinks and the step is tried again. So the iteration descends Π; as Δτ
 //! grows the step becomes Newton's. At R ≤ r_tol the unshifted tangent is factorized: with a
 //! negative pivot the state is a saddle, left along its lowest mode (`descent::escape`, as
-//! `lbfgs` does), so PTC comes to rest only at a stable equilibrium (or reports the saddle
-//! after `descent::MAX_ESCAPES` escapes).
+//! `lbfgs` does, and descends again until it is at rest, `descent::EndGame`), so PTC comes to
+//! rest only at a stable equilibrium (or reports the saddle after `descent::MAX_ESCAPES`
+//! escapes).
 //!
 //! Step control by the ratio of the actual to the predicted decrease of Π (a trust-region
 //! rule, Conn, Gould & Toint 2000): with K_s Δu = r the quadratic model predicts
@@ -19,7 +20,7 @@
 //! Both, and switched evolution relaxation (Δτ ×‖r_old‖/‖r_new‖, Mulder & van Leer 1985), are
 //! `[solver] ptc_controller`; acceptance is the same for all three (README, PTC controllers).
 
-use super::descent::{definite, dot, settle, tangent_iteration, MAX_REJECTIONS};
+use super::descent::{definite, dot, settle, tangent_iteration, EndGame, MAX_REJECTIONS};
 use super::executor::Executor;
 use super::problem::{Counted, Problem};
 use super::report::Outcome;
@@ -39,7 +40,7 @@ pub fn solve<P: Problem>(ev: &mut Counted<P>, r_tol: f64, mass_safety: f64, max_
     let mut dtau = INITIAL_STEP;
     let mut mass = vec![0.0; ev.r().len()];
     let mut rejections = 0;
-    let mut escapes = 0;
+    let mut end = EndGame::default();
     // ‖r‖ before the last accepted step (switched evolution relaxation).
     let mut ser_old: Option<f64> = None;
     loop {
@@ -50,14 +51,14 @@ pub fn solve<P: Problem>(ev: &mut Counted<P>, r_tol: f64, mass_safety: f64, max_
                 dtau = (dtau * old / new).min(MAX_STEP);
             }
         }
-        if a.residual <= r_tol {
+        if end.due(a.residual, r_tol, ev.potential(state, a.energy)) {
             // A descent can come to rest next to a saddle (SER did on every case of the
             // controller race; ratio on the toggle's symmetric state past its bifurcation):
             // end only where K has no negative pivot, else leave along the lowest mode, as
             // `lbfgs` does, and descend again (`descent::settle`).
             // The workspace holds this state's tangent (tangent_iteration checked it).
             let r = ev.r().to_vec();
-            if settle(ev, state, &r, &mut mass, mass_safety, dtau, &mut escapes, exec) {
+            if settle(ev, state, &r, &mut mass, mass_safety, &mut dtau, &mut end, exec) {
                 return;
             }
             continue;
@@ -96,12 +97,14 @@ pub fn solve<P: Problem>(ev: &mut Counted<P>, r_tol: f64, mass_safety: f64, max_
                         }
                     };
                     dtau = (dtau * growth).min(MAX_STEP);
+                    end.stepped(-actual);
                     accepted = true;
                 } else if actual.is_finite() && actual.abs() <= 1e-14 * potential0.abs().max(f64::MIN_POSITIVE) && a.residual <= 1e3 * r_tol {
                     // At the round-off of Π near the solution a Newton-like step cannot show a
                     // decrease; take it if it is not an increase beyond round-off.
                     *state = trial;
                     exec.nr_iteration(a.residual, u, state);
+                    end.stepped(-actual);
                     accepted = true;
                 }
             }
@@ -112,6 +115,11 @@ pub fn solve<P: Problem>(ev: &mut Counted<P>, r_tol: f64, mass_safety: f64, max_
             rejections += 1;
             dtau /= 4.0;
             if rejections >= MAX_REJECTIONS {
+                if end.rests(a.residual, r_tol) {
+                    // Beside a saddle it has left, no step lowers Π: the end check decides.
+                    rejections = 0;
+                    break;
+                }
                 exec.report.outcome = Outcome::Diverged;
                 return;
             }

@@ -18,10 +18,12 @@
 //! found by inverse iteration with the smallest positive definite shift tried, x ← (K + σM)⁻¹Mx
 //! (whose dominant eigenvalue 1/(λ_min + σ) belongs to K's lowest eigenpair, λ_min < 0), and
 //! the state moves along ±x (the sign that does not raise Π to first order) by a doubling search
-//! on Π; then the descent goes on. So the method comes to rest only at a stable equilibrium,
-//! or reports the saddle after `descent::MAX_ESCAPES` escapes (`descent::settle`).
+//! on Π; then the descent goes on, from the shift found definite at the saddle, until it is at
+//! rest again (`descent::EndGame`: R ≤ r_tol alone would end it beside the saddle it left). So
+//! the method comes to rest only at a stable equilibrium, or reports the saddle after
+//! `descent::MAX_ESCAPES` escapes (`descent::settle`).
 
-use super::descent::{dot, factorize_shifted, settle, trial};
+use super::descent::{dot, factorize_shifted, settle, trial, EndGame};
 use super::executor::Executor;
 use super::problem::{Counted, Problem};
 use super::ptc::{INITIAL_STEP, MAX_STEP};
@@ -89,7 +91,7 @@ pub fn solve<P: Problem>(ev: &mut Counted<P>, r_tol: f64, mass_safety: f64, max_
     let mut dtau = INITIAL_STEP;
     let mut mass = vec![0.0; n];
     let mut memory = Memory::default();
-    let mut escapes = 0;
+    let mut end = EndGame::default();
     let a = ev.residual(state);
     let (mut residual, mut energy) = (a.residual, a.energy);
     let mut r = ev.r().to_vec();
@@ -106,21 +108,22 @@ pub fn solve<P: Problem>(ev: &mut Counted<P>, r_tol: f64, mass_safety: f64, max_
             exec.report.outcome = Outcome::Diverged;
             return;
         }
-        if residual <= r_tol {
+        if end.due(residual, r_tol, ev.potential(state, energy)) {
             // `settle` works on the state's tangent (the last evaluation was a residual).
             if !ev.tangent(state).is_finite() {
                 exec.report.outcome = Outcome::Diverged;
                 return;
             }
-            if settle(ev, state, &r, &mut mass, mass_safety, dtau, &mut escapes, exec) {
+            if settle(ev, state, &r, &mut mass, mass_safety, &mut dtau, &mut end, exec) {
                 return;
             }
-            // Escaped from a saddle: descend again from the moved state.
+            // Escaped from a saddle: descend again from the moved state, with the shift
+            // `settle` found definite.
             let a = ev.residual(state);
             (residual, energy) = (a.residual, a.energy);
             r = ev.r().to_vec();
             memory = Memory::default();
-            stale = true;
+            (stale, lag, backtracks, lengthened) = (true, 0, 0, 0);
             continue;
         }
         if exec.report.nr_iterations >= max_steps {
@@ -162,6 +165,9 @@ pub fn solve<P: Problem>(ev: &mut Counted<P>, r_tol: f64, mass_safety: f64, max_
             t = fall.clamp(0.1 * t, 0.5 * t);
         }
         let Some(mut best) = accepted else {
+            if end.rests(residual, r_tol) {
+                continue;
+            }
             dtau /= 4.0;
             stale = true;
             continue;
@@ -193,6 +199,7 @@ pub fn solve<P: Problem>(ev: &mut Counted<P>, r_tol: f64, mass_safety: f64, max_
         let s: Vec<f64> = p.iter().map(|p| t * p).collect();
         let y: Vec<f64> = r.iter().zip(&r_best).map(|(a, b)| a - b).collect();
         let u = ev.displacement_measure(&s, &best.state);
+        end.stepped(potential0 - best.potential);
         memory.push(s, y);
         *state = best.state;
         (residual, energy, r) = (best.residual, best.energy, r_best);

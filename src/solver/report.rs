@@ -147,6 +147,8 @@ pub struct SolveReport {
     /// Hybrid: stability-gate checks of DR states (each one tangent and one factorization,
     /// included in `tangent_evals` and `factorizations`).
     pub gate_checks: usize,
+    /// `lbfgs` and PTC: escapes from saddles along negative curvature (`descent::settle`).
+    pub escapes: usize,
     /// Phase switches (hybrid only).
     pub switches: Vec<Switch>,
     /// Wall time, s.
@@ -176,6 +178,7 @@ impl SolveReport {
             nr_iterations: 0,
             factorizations: 0,
             gate_checks: 0,
+            escapes: 0,
             switches: Vec::new(),
             wall_s: 0.0,
             history: Vec::new(),

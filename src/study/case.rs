@@ -100,6 +100,8 @@ pub struct CaseMetrics {
     /// Why the case could not be set up (outcome `setup_failed`), as printed: with the file,
     /// line and key where the study gives them.
     pub error: Option<String>,
+    /// `lbfgs` and PTC: escapes from saddles along negative curvature before the end.
+    pub escapes: u64,
 }
 
 impl CaseMetrics {
@@ -111,6 +113,7 @@ impl CaseMetrics {
         self.tangent_evals = report.tangent_evals as u64;
         self.factorizations = report.factorizations as u64;
         self.gate_checks = report.gate_checks as u64;
+        self.escapes = report.escapes as u64;
         self.switches = report.switches.len() as u64;
         self.wall_s = report.wall_s;
     }
@@ -124,7 +127,7 @@ impl CaseMetrics {
 
     /// Add what another solve spent (its counts and wall time) to this row's.
     fn add_spent(&mut self, other: &CaseMetrics) {
-        for (sum, earlier) in [(&mut self.dr_steps, other.dr_steps), (&mut self.nr_iterations, other.nr_iterations), (&mut self.residual_evals, other.residual_evals), (&mut self.tangent_evals, other.tangent_evals), (&mut self.factorizations, other.factorizations), (&mut self.gate_checks, other.gate_checks), (&mut self.switches, other.switches)] {
+        for (sum, earlier) in [(&mut self.dr_steps, other.dr_steps), (&mut self.nr_iterations, other.nr_iterations), (&mut self.residual_evals, other.residual_evals), (&mut self.tangent_evals, other.tangent_evals), (&mut self.factorizations, other.factorizations), (&mut self.gate_checks, other.gate_checks), (&mut self.switches, other.switches), (&mut self.escapes, other.escapes)] {
             *sum += earlier;
         }
         self.wall_s += other.wall_s;
@@ -172,6 +175,7 @@ impl CaseMetrics {
             bending_energy_mJ: None,
             cerda_mahadevan_mm: None,
             error: None,
+            escapes: 0,
         }
     }
 
@@ -218,6 +222,7 @@ impl CaseMetrics {
             ("bending_energy_mJ", Cell::F64(self.bending_energy_mJ)),
             ("cerda_mahadevan_mm", Cell::F64(self.cerda_mahadevan_mm)),
             ("error", Cell::Str(self.error.clone())),
+            ("escapes", u(self.escapes)),
         ]
     }
 }

@@ -151,6 +151,27 @@ fn the_central_metrics_of_the_sheared_sheet_agree_with_each_other_and_with_the_t
     assert!(parts[1] > 0.0 && parts[1] < 0.01 * parts[0], "a wrinkled membrane stores little bending energy: {parts:?}");
 }
 
+/// Issue 10's one `lbfgs` case that had ended on a saddle (README, "The mesh rule on ensemble
+/// means"): the sheared sheet at its default 1 mm mesh, seed 2. Its first equilibrium at
+/// R <= 1e-10 (step 1 121) is a saddle with 2 shallow negative pivots. Left along its lowest
+/// mode, the state still had R near 1e-11, so the end check came due again after one step:
+/// 20 escapes in 20 steps, and the saddle reported (2 negative pivots, 245.276831 mJ).
+/// `descent::EndGame` makes the descent go on until it is at rest. The invariant: `lbfgs` ends
+/// only on a stable equilibrium, and below the saddle it left. About 11 minutes on one core.
+#[test]
+#[ignore = "about 11 minutes: the sheared sheet at 1 mm"]
+fn lbfgs_leaves_the_shallow_saddle_of_the_sheared_sheet_at_1_mm() {
+    let text = "name = \"s\"\nscene = \"shear\"\n[mesh]\nelement_size = 1.0\n[imperfection]\nseed = 2\n[solver]\nmethod = \"lbfgs\"\nr_tol_initial = 1e-7\nu_tol_initial = 1e-7\nr_tol = 1e-10\nu_tol = 1e-10\n";
+    let (result, err) = wrinkle::study::case::run_case(&case_of(text), None);
+    assert!(err.is_none(), "{err:?}");
+    let m = &result.metrics;
+    eprintln!("{} steps, {} factorizations, {} escapes, {:?} negative pivots, {:?} mJ", m.nr_iterations, m.factorizations, m.escapes, m.negative_pivots, m.strain_energy_mJ);
+    assert!(m.converged);
+    assert_eq!(m.negative_pivots, Some(0), "a saddle");
+    assert!((1..20).contains(&m.escapes), "it left the saddle of step 1 121 before the 20th escape: {}", m.escapes);
+    assert!(m.strain_energy_mJ.unwrap() < 245.276831, "not below the saddle it left");
+}
+
 /// A case of a one-case study text.
 fn case_of(text: &str) -> wrinkle::study::Case {
     let study = wrinkle::study::Study::parse(text, std::path::Path::new("test.toml")).unwrap();

@@ -164,5 +164,10 @@ fn the_descent_methods_leave_the_perfect_toggles_symmetric_saddle_for_a_stable_s
         assert!(q.converged() && q.residual <= 1e-10, "{m}: {} at R = {}", q.outcome, q.residual);
         assert_eq!(q.final_inertia.map(|i| i.negative), Some(0), "{m}: stable end state");
         assert!(potential < saddle_potential - 1e-6 * saddle_potential.abs(), "{m}: Π fell: {potential} against {saddle_potential}");
+        // L-BFGS and PTC end their descents in `descent::settle`; at R ≈ 0 on the saddle only
+        // an escape moves them, and the report counts it (the trust region steps along
+        // negative curvature inside its iteration instead).
+        let settles = m.starts_with("lbfgs") || m.starts_with("ptc");
+        assert_eq!(q.escapes >= 1, settles, "{m}: {} escapes", q.escapes);
     }
 }

@@ -20,11 +20,13 @@ def main(out: str, expected_cases: int) -> None:
                 "residual", "wall_s", "max_abs_w_mm", "wrinkle_count", "wavelength_mm",
                 "strain_energy_mJ", "apex_deflection_mm", "crest_count", "crest_spacing_central_mm",
                 "dominant_wavelength_mm", "crest_angle_deg", "edge_reaction_N", "membrane_energy_mJ",
-                "bending_energy_mJ", "group", "state"]
+                "bending_energy_mJ", "error", "escapes", "group", "state"]
     missing = [c for c in required if c not in summary.columns]
     assert not missing, f"summary lacks {missing}"
     assert summary["case_id"].n_unique() == expected_cases
     assert summary.schema["converged"] == pl.Boolean
+    # Escapes from saddles: only the descent methods that end in a stability check make them.
+    assert summary.filter(~pl.col("method").is_in(["lbfgs", "ptc"]))["escapes"].max() in (0, None)
     history = pl.read_parquet(os.path.join(out, "history.parquet"))
     # "level" marks the start of each level of a load path (an event row).
     assert set(history["phase"].unique().to_list()) <= {"dr", "nr", "level"}
