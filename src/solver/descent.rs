@@ -13,48 +13,66 @@ use crate::model::state::State;
 pub const MAX_REJECTIONS: usize = 60;
 /// Escapes from saddles (`escape`) before a method reports the saddle.
 const MAX_ESCAPES: usize = 20;
-/// Fall of Π in one step, relative to |Π|, below which a descent that has left a saddle is at
-/// rest (`EndGame`): ten times the 1e-14 of |Π| that PTC takes as Π's round-off, and a
-/// thousandth or less of what an escape along a saddle's shallow valley gains (5e-10–3e-9 of
-/// |Π| on the sheared sheet at 1 mm, seed 2).
+/// Fall of Π in one step, relative to |Π|, below which a descent that waits for rest is at rest
+/// (`EndGame`): ten times the 1e-14 of |Π| that PTC takes as Π's round-off, and a thousandth or
+/// less of what an escape along a saddle's shallow valley gains (5e-10–3e-9 of |Π| on the
+/// sheared sheet at 1 mm, seed 2).
 const AT_REST: f64 = 1e-13;
 
-/// Where a descent stands against its end at R ≤ r_tol (`settle`). Before any escape from a
-/// saddle, R ≤ r_tol is the end check. After an escape the state sits beside the saddle it
-/// left, where R is still small: along a shallow negative curvature (λ = xᵀKx from −2e-8 to
-/// −6e-8, ‖x‖_M = 1) an escape lowers Π by 1e-9 of |Π| and leaves R near 1e-11, so the end
-/// check came due after one
-/// step and found the saddle again (the sheared sheet at 1 mm, seed 2: 20 escapes in 20 steps,
-/// then reported as a saddle with 2 negative pivots). So after an escape the descent goes on
-/// until a step lowers Π by at most `AT_REST` of |Π|, or no step lowers it (`rests`).
+/// When a descent's end check (`settle`) is due. As a rule at R ≤ r_tol. An escape from a
+/// saddle usually leads into the basin of a stable equilibrium that the next check, a step or
+/// a few later, confirms. But along a shallow negative curvature (λ = xᵀKx from −2e-8 to −6e-8,
+/// ‖x‖_M = 1) an escape lowers Π by only 1e-9 of |Π| and leaves R near 1e-11, below r_tol: the
+/// check came due after one step and found the same saddle region again (the sheared sheet at
+/// 1 mm, seed 2: 20 escapes in 20 steps, then reported as a saddle with 2 negative pivots). So
+/// when a check finds a saddle again at most `BESIDE_STEPS` steps after the last escape, the
+/// descent after this escape must come to rest before its check: a step that lowers Π by at
+/// most `AT_REST` of |Π|, or no step that lowers it (`rests`).
 #[derive(Debug, Default)]
 pub struct EndGame {
+    /// There has been an escape.
     escaped: bool,
+    /// Accepted steps since the last escape.
+    steps: usize,
+    /// The next check waits until the descent is at rest.
+    wait: bool,
     last_fall: f64,
 }
 
+/// Steps after an escape within which a saddle found again counts as the one just left.
+const BESIDE_STEPS: usize = 2;
+
 impl EndGame {
-    /// The end check is due: R ≤ r_tol and, after an escape, the descent is at rest.
+    /// The end check is due at this residual R: R ≤ r_tol and, if the check waits, the descent
+    /// is at rest.
     pub fn due(&self, residual: f64, r_tol: f64, potential: f64) -> bool {
-        residual <= r_tol && (!self.escaped || self.last_fall <= AT_REST * potential.abs())
+        residual <= r_tol && (!self.wait || self.last_fall <= AT_REST * potential.abs())
     }
 
     /// An accepted step lowered Π by `fall`.
     pub fn stepped(&mut self, fall: f64) {
         self.last_fall = fall;
+        self.steps += 1;
     }
 
-    /// A search found no step that lowers Π. True when that ends the descent (after an escape,
-    /// at R ≤ r_tol: the state is at rest and the end check is due); false when the method
-    /// should shrink its step and go on.
+    /// A search found no step that lowers Π. True when that ends the descent (the check waits
+    /// for rest and R ≤ r_tol: the state is at rest and the check is due); false when the
+    /// method should shrink its step and go on.
     pub fn rests(&mut self, residual: f64, r_tol: f64) -> bool {
-        if self.escaped && residual <= r_tol {
+        if self.wait && residual <= r_tol {
             self.last_fall = 0.0;
             return true;
         }
         false
     }
+
+    /// An escape: the next check waits for rest if this saddle was found beside the last one.
+    fn escaped(&mut self) {
+        let wait = self.escaped && self.steps <= BESIDE_STEPS;
+        *self = EndGame { escaped: true, steps: 0, wait, last_fall: f64::INFINITY };
+    }
 }
+
 /// Inverse iterations for the direction of the lowest eigenvalue, at least and at most.
 const INVERSE_ITERATIONS: usize = 30;
 const MAX_INVERSE_ITERATIONS: usize = 300;
@@ -197,9 +215,8 @@ pub fn lowest_mode<P: Problem>(ev: &mut Counted<P>, mass: &[f64], sigma0: f64) -
 enum Stability {
     /// No negative pivot.
     Stable(Inertia),
-    /// Negative pivots, the smallest positive definite shift σ of K + σM found, and the
-    /// direction of the lowest eigenvalue.
-    Saddle(Inertia, f64, Vec<f64>),
+    /// Negative pivots, and the direction of the lowest eigenvalue.
+    Saddle(Inertia, Vec<f64>),
     /// The tangent or its factorization was not finite, or no shift was definite.
     Failed,
 }
@@ -213,7 +230,7 @@ fn stability<P: Problem>(ev: &mut Counted<P>, mass: &mut [f64], mass_safety: f64
     }
     ev.gerschgorin_mass(mass_safety, mass);
     match lowest_mode(ev, mass, 1.0 / dtau) {
-        Some((sigma, x)) => Stability::Saddle(inertia, sigma, x),
+        Some((_, x)) => Stability::Saddle(inertia, x),
         None => Stability::Failed,
     }
 }
@@ -222,16 +239,13 @@ fn stability<P: Problem>(ev: &mut Counted<P>, mass: &mut [f64], mass_safety: f64
 /// the outcome and the final inertia in the report, when the method stops there: K has no
 /// negative pivot (converged, stable), the check failed (diverged), or it is a saddle that
 /// `MAX_ESCAPES` escapes have not left or that no move along its lowest mode leaves
-/// (converged, on the saddle). False after an escape (the report counts them): the state has moved
-/// along the negative curvature and the method descends again from it, with Δτ = 1/σ for the
-/// smallest positive definite shift σ of the saddle's K (`lowest_mode`): K changes little over
-/// the escape, so the next shifted factorization is definite at once instead of after Δτ has
-/// been quartered down from the end game's Newton-like steps, a factorization each. The
-/// workspace must hold the state's tangent, finite (PTC's iteration has it; `lbfgs` assembles
-/// it first).
+/// (converged, on the saddle). False after an escape (the report counts them, `end` notes it):
+/// the state has moved along the negative curvature and the method descends again from it.
+/// The workspace must hold the state's tangent, finite (PTC's iteration has it; `lbfgs`
+/// assembles it first).
 #[allow(clippy::too_many_arguments)]
-pub fn settle<P: Problem>(ev: &mut Counted<P>, state: &mut State, r: &[f64], mass: &mut [f64], mass_safety: f64, dtau: &mut f64, end: &mut EndGame, exec: &mut Executor) -> bool {
-    match stability(ev, mass, mass_safety, *dtau) {
+pub fn settle<P: Problem>(ev: &mut Counted<P>, state: &mut State, r: &[f64], mass: &mut [f64], mass_safety: f64, dtau: f64, end: &mut EndGame, exec: &mut Executor) -> bool {
+    match stability(ev, mass, mass_safety, dtau) {
         Stability::Stable(inertia) => {
             exec.report.final_inertia = Some(inertia);
             exec.report.outcome = Outcome::Converged;
@@ -241,15 +255,14 @@ pub fn settle<P: Problem>(ev: &mut Counted<P>, state: &mut State, r: &[f64], mas
             exec.report.outcome = Outcome::Diverged;
             true
         }
-        Stability::Saddle(inertia, sigma, x) => {
+        Stability::Saddle(inertia, x) => {
             if exec.report.escapes == MAX_ESCAPES || !escape(ev, state, r, &x) {
                 exec.report.final_inertia = Some(inertia);
                 exec.report.outcome = Outcome::Converged;
                 return true;
             }
             exec.report.escapes += 1;
-            *end = EndGame { escaped: true, last_fall: f64::INFINITY };
-            *dtau = 1.0 / sigma;
+            end.escaped();
             false
         }
     }
@@ -295,30 +308,39 @@ fn escape<P: Problem>(ev: &mut Counted<P>, state: &mut State, r: &[f64], x: &[f6
     true
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    /// The end check's rule (`EndGame`), against the states a descent passes through: before
-    /// an escape R ≤ r_tol is enough; beside a saddle just left it is not, until a step lowers
-    /// Π by at most `AT_REST` of |Π| or no step lowers it; and a failed search ends nothing
-    /// before an escape or away from R ≤ r_tol (the method shrinks its step instead).
+    /// The end check's rule (`EndGame`), against the states a descent passes through: at
+    /// R ≤ r_tol before any escape and after an escape whose descent went on for more than
+    /// `BESIDE_STEPS` steps; after a saddle found again within them, only once the descent is
+    /// at rest (a step that lowers Π by at most `AT_REST` of |Π|, or none); and a failed search
+    /// ends nothing unless the check waits and R ≤ r_tol (the method shrinks its step instead).
     #[test]
-    fn after_an_escape_the_end_check_waits_until_the_descent_is_at_rest() {
-        let (r_tol, potential) = (1e-10, -245.3);
+    fn a_saddle_found_again_beside_the_last_one_makes_the_end_check_wait_for_rest() {
+        let (r_tol, potential, below, above) = (1e-10, -245.3, 1e-11, 2e-10);
         let mut end = EndGame::default();
-        assert!(end.due(1e-11, r_tol, potential) && !end.due(2e-10, r_tol, potential));
-        assert!(!end.rests(1e-11, r_tol), "before an escape a failed search shrinks the step");
-        // As `settle` leaves it after an escape.
-        end = EndGame { escaped: true, last_fall: f64::INFINITY };
-        assert!(!end.due(1e-11, r_tol, potential), "R below r_tol beside the saddle just left");
-        end.stepped(2e-9 * potential.abs());
-        assert!(!end.due(1e-11, r_tol, potential), "still falling along the saddle's valley");
-        end.stepped(0.5 * AT_REST * potential.abs());
-        assert!(end.due(1e-11, r_tol, potential) && !end.due(2e-10, r_tol, potential));
+        assert!(end.due(below, r_tol, potential) && !end.due(above, r_tol, potential));
+        assert!(!end.rests(below, r_tol), "no wait: a failed search shrinks the step");
+        // The first escape: the check is due at R <= r_tol, as before it.
+        end.escaped();
+        assert!(end.due(below, r_tol, potential), "one escape: the check is due at R <= r_tol");
+        assert!(!end.due(above, r_tol, potential));
+        // A saddle found after a descent of more than BESIDE_STEPS steps: no wait.
+        (0..=BESIDE_STEPS).for_each(|_| end.stepped(1.0));
+        end.escaped();
+        assert!(end.due(below, r_tol, potential), "the last descent went on: no wait");
+        // A saddle found again within BESIDE_STEPS steps of the last escape: wait for rest.
         end.stepped(1.0);
-        assert!(!end.rests(2e-10, r_tol), "away from R <= r_tol a failed search shrinks the step");
-        assert!(end.rests(1e-11, r_tol) && end.due(1e-11, r_tol, potential));
+        end.escaped();
+        assert!(!end.due(below, r_tol, potential), "R below r_tol beside the saddle just left");
+        end.stepped(2e-9 * potential.abs());
+        assert!(!end.due(below, r_tol, potential), "still falling along the saddle's valley");
+        end.stepped(0.5 * AT_REST * potential.abs());
+        assert!(end.due(below, r_tol, potential) && !end.due(above, r_tol, potential));
+        end.stepped(1.0);
+        assert!(!end.rests(above, r_tol), "away from R <= r_tol a failed search shrinks the step");
+        assert!(end.rests(below, r_tol) && end.due(below, r_tol, potential));
     }
 }

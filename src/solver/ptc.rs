@@ -7,9 +7,8 @@
 //! falls; otherwise Δτ shrinks and the step is tried again. So the iteration descends Π; as Δτ
 //! grows the step becomes Newton's. At R ≤ r_tol the unshifted tangent is factorized: with a
 //! negative pivot the state is a saddle, left along its lowest mode (`descent::escape`, as
-//! `lbfgs` does, and descends again until it is at rest, `descent::EndGame`), so PTC comes to
-//! rest only at a stable equilibrium (or reports the saddle after `descent::MAX_ESCAPES`
-//! escapes).
+//! `lbfgs` does, and descends again, `descent::EndGame`), so PTC comes to rest only at a
+//! stable equilibrium (or reports the saddle after `descent::MAX_ESCAPES` escapes).
 //!
 //! Step control by the ratio of the actual to the predicted decrease of Π (a trust-region
 //! rule, Conn, Gould & Toint 2000): with K_s Δu = r the quadratic model predicts
@@ -58,7 +57,7 @@ pub fn solve<P: Problem>(ev: &mut Counted<P>, r_tol: f64, mass_safety: f64, max_
             // `lbfgs` does, and descend again (`descent::settle`).
             // The workspace holds this state's tangent (tangent_iteration checked it).
             let r = ev.r().to_vec();
-            if settle(ev, state, &r, &mut mass, mass_safety, &mut dtau, &mut end, exec) {
+            if settle(ev, state, &r, &mut mass, mass_safety, dtau, &mut end, exec) {
                 return;
             }
             continue;

@@ -18,10 +18,9 @@
 //! found by inverse iteration with the smallest positive definite shift tried, x ← (K + σM)⁻¹Mx
 //! (whose dominant eigenvalue 1/(λ_min + σ) belongs to K's lowest eigenpair, λ_min < 0), and
 //! the state moves along ±x (the sign that does not raise Π to first order) by a doubling search
-//! on Π; then the descent goes on, from the shift found definite at the saddle, until it is at
-//! rest again (`descent::EndGame`: R ≤ r_tol alone would end it beside the saddle it left). So
-//! the method comes to rest only at a stable equilibrium, or reports the saddle after
-//! `descent::MAX_ESCAPES` escapes (`descent::settle`).
+//! on Π; then the descent goes on (after a saddle found again beside the last one, until it is
+//! at rest: `descent::EndGame`). So the method comes to rest only at a stable equilibrium, or
+//! reports the saddle after `descent::MAX_ESCAPES` escapes (`descent::settle`).
 
 use super::descent::{dot, factorize_shifted, settle, trial, EndGame};
 use super::executor::Executor;
@@ -114,16 +113,15 @@ pub fn solve<P: Problem>(ev: &mut Counted<P>, r_tol: f64, mass_safety: f64, max_
                 exec.report.outcome = Outcome::Diverged;
                 return;
             }
-            if settle(ev, state, &r, &mut mass, mass_safety, &mut dtau, &mut end, exec) {
+            if settle(ev, state, &r, &mut mass, mass_safety, dtau, &mut end, exec) {
                 return;
             }
-            // Escaped from a saddle: descend again from the moved state, with the shift
-            // `settle` found definite.
+            // Escaped from a saddle: descend again from the moved state.
             let a = ev.residual(state);
             (residual, energy) = (a.residual, a.energy);
             r = ev.r().to_vec();
             memory = Memory::default();
-            (stale, lag, backtracks, lengthened) = (true, 0, 0, 0);
+            stale = true;
             continue;
         }
         if exec.report.nr_iterations >= max_steps {

@@ -156,8 +156,9 @@ fn the_central_metrics_of_the_sheared_sheet_agree_with_each_other_and_with_the_t
 /// R <= 1e-10 (step 1 121) is a saddle with 2 shallow negative pivots. Left along its lowest
 /// mode, the state still had R near 1e-11, so the end check came due again after one step:
 /// 20 escapes in 20 steps, and the saddle reported (2 negative pivots, 245.276831 mJ).
-/// `descent::EndGame` makes the descent go on until it is at rest. The invariant: `lbfgs` ends
-/// only on a stable equilibrium, and below the saddle it left. About 11 minutes on one core.
+/// `descent::EndGame` makes the descent after a saddle found again beside the last one go on
+/// until it is at rest. The invariant: `lbfgs` ends only on a stable equilibrium, and below the
+/// saddle it left. About 11 minutes on one core.
 #[test]
 #[ignore = "about 11 minutes: the sheared sheet at 1 mm"]
 fn lbfgs_leaves_the_shallow_saddle_of_the_sheared_sheet_at_1_mm() {
@@ -165,7 +166,7 @@ fn lbfgs_leaves_the_shallow_saddle_of_the_sheared_sheet_at_1_mm() {
     let (result, err) = wrinkle::study::case::run_case(&case_of(text), None);
     assert!(err.is_none(), "{err:?}");
     let m = &result.metrics;
-    eprintln!("{} steps, {} factorizations, {} escapes, {:?} negative pivots, {:?} mJ", m.nr_iterations, m.factorizations, m.escapes, m.negative_pivots, m.strain_energy_mJ);
+    eprintln!("{} steps, {} factorizations, {} escapes, {:?} negative pivots, {:?} mJ, {:.1} s", m.nr_iterations, m.factorizations, m.escapes, m.negative_pivots, m.strain_energy_mJ, m.wall_s);
     assert!(m.converged);
     assert_eq!(m.negative_pivots, Some(0), "a saddle");
     assert!((1..20).contains(&m.escapes), "it left the saddle of step 1 121 before the 20th escape: {}", m.escapes);
