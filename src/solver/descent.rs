@@ -30,10 +30,8 @@ const AT_REST: f64 = 1e-13;
 /// most `AT_REST` of |Π|, or no step that lowers it (`rests`).
 #[derive(Debug, Default)]
 pub struct EndGame {
-    /// There has been an escape.
-    escaped: bool,
-    /// Accepted steps since the last escape.
-    steps: usize,
+    /// Accepted steps since the last escape (None before the first).
+    since_escape: Option<usize>,
     /// The next check waits until the descent is at rest.
     wait: bool,
     last_fall: f64,
@@ -52,7 +50,9 @@ impl EndGame {
     /// An accepted step lowered Π by `fall`.
     pub fn stepped(&mut self, fall: f64) {
         self.last_fall = fall;
-        self.steps += 1;
+        if let Some(steps) = &mut self.since_escape {
+            *steps += 1;
+        }
     }
 
     /// A search found no step that lowers Π. True when that ends the descent (the check waits
@@ -68,8 +68,8 @@ impl EndGame {
 
     /// An escape: the next check waits for rest if this saddle was found beside the last one.
     fn escaped(&mut self) {
-        let wait = self.escaped && self.steps <= BESIDE_STEPS;
-        *self = EndGame { escaped: true, steps: 0, wait, last_fall: f64::INFINITY };
+        let wait = self.since_escape.is_some_and(|steps| steps <= BESIDE_STEPS);
+        *self = EndGame { since_escape: Some(0), wait, last_fall: f64::INFINITY };
     }
 }
 

@@ -50,7 +50,8 @@ pub fn solve<P: Problem>(ev: &mut Counted<P>, r_tol: f64, mass_safety: f64, max_
                 dtau = (dtau * old / new).min(MAX_STEP);
             }
         }
-        if end.due(a.residual, r_tol, ev.potential(state, a.energy)) {
+        let potential0 = ev.potential(state, a.energy);
+        if end.due(a.residual, r_tol, potential0) {
             // A descent can come to rest next to a saddle (SER did on every case of the
             // controller race; ratio on the toggle's symmetric state past its bifurcation):
             // end only where K has no negative pivot, else leave along the lowest mode, as
@@ -67,7 +68,6 @@ pub fn solve<P: Problem>(ev: &mut Counted<P>, r_tol: f64, mass_safety: f64, max_
             return;
         }
         ev.gerschgorin_mass(mass_safety, &mut mass);
-        let potential0 = ev.potential(state, a.energy);
         let r = ev.r().to_vec();
         // Try shifted steps until one is accepted.
         loop {

@@ -107,7 +107,8 @@ pub fn solve<P: Problem>(ev: &mut Counted<P>, r_tol: f64, mass_safety: f64, max_
             exec.report.outcome = Outcome::Diverged;
             return;
         }
-        if end.due(residual, r_tol, ev.potential(state, energy)) {
+        let potential0 = ev.potential(state, energy);
+        if end.due(residual, r_tol, potential0) {
             // `settle` works on the state's tangent (the last evaluation was a residual).
             if !ev.tangent(state).is_finite() {
                 exec.report.outcome = Outcome::Diverged;
@@ -150,7 +151,6 @@ pub fn solve<P: Problem>(ev: &mut Counted<P>, r_tol: f64, mass_safety: f64, max_
             stale = true;
             continue;
         }
-        let potential0 = ev.potential(state, energy);
         let (mut t, mut accepted) = (1.0, None);
         for _ in 0..MAX_TRIALS {
             let tr = trial(ev, state, &p, t);

@@ -363,7 +363,6 @@ pub static LINE_SEARCH: ParamDef = ParamDef {
     ..METHOD
 };
 
-
 /// The hybrid's DR phases (issue 10, item 4: the hybrid composed of any relaxation and either
 /// Newton step; kinetic as in the paper).
 pub static RELAXATION: ParamDef = ParamDef {
