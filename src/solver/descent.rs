@@ -136,10 +136,7 @@ pub fn trial<P: Problem>(ev: &mut Counted<P>, state: &State, p: &[f64], t: f64) 
 /// Factorize K + σM (K the last assembled tangent) and take the shift off again; true when the
 /// shifted matrix is positive definite.
 pub fn definite<P: Problem>(ev: &mut Counted<P>, mass: &[f64], sigma: f64) -> bool {
-    ev.shift_diagonal(mass, sigma);
-    let f = ev.factorize();
-    ev.shift_diagonal(mass, -sigma);
-    matches!(f, Ok(i) if i.negative == 0)
+    matches!(ev.factorize_with_shift(mass, sigma), Ok(i) if i.negative == 0)
 }
 
 /// Tangent at the state, M from it (Gerschgorin, `Counted::gerschgorin_mass`) and the LDLᵀ of

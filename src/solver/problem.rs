@@ -103,8 +103,10 @@ pub struct Counted<P> {
     r: Vec<f64>,
     du: Vec<f64>,
     k: Vec<f64>,
-    /// Position of each diagonal entry in the tangent's values (`shift_diagonal`).
+    /// Position of each diagonal entry in the tangent's values (`factorize_with_shift`).
     diagonal: Vec<usize>,
+    /// K's diagonal while a shifted factorization holds K + σD (`factorize_with_shift`).
+    saved_diagonal: Vec<f64>,
     /// `criteria::round_off_floor` of the model.
     floor2: f64,
     /// `criteria::displacement_floor` of the model.
@@ -123,7 +125,7 @@ impl<P: Problem> Counted<P> {
         let (cp, ri) = (problem.pattern().col_ptr(), problem.pattern().row_idx());
         // The pattern holds every diagonal entry (each element couples a DOF with itself).
         let diagonal = (0..n).map(|c| (cp[c]..cp[c + 1]).find(|&p| ri[p] == c).unwrap_or(usize::MAX)).collect();
-        Ok(Counted { problem, ldlt, load_factor, q: vec![0.0; nodal], f: vec![0.0; nodal], r: vec![0.0; n], du: vec![0.0; n], k: vec![0.0; nnz], diagonal, floor2, u_floor2, counts: Counts::default() })
+        Ok(Counted { problem, ldlt, load_factor, q: vec![0.0; nodal], f: vec![0.0; nodal], r: vec![0.0; n], du: vec![0.0; n], k: vec![0.0; nnz], diagonal, saved_diagonal: Vec::with_capacity(n), floor2, u_floor2, counts: Counts::default() })
     }
 
     /// The model.
@@ -205,14 +207,26 @@ impl<P: Problem> Counted<P> {
         }
     }
 
-    /// Add `scale · d` to the diagonal of the last assembled tangent (a shift K + D/Δτ; call
-    /// again with −scale to take it off).
-    pub fn shift_diagonal(&mut self, d: &[f64], scale: f64) {
+    /// Factorize K + σD (K the last assembled tangent, D a diagonal) and return its inertia.
+    /// K's diagonal is saved and put back bit for bit: adding σD and then subtracting it again
+    /// would leave round-off in K's last bits, so K (and every later shift, product and
+    /// escape direction) would depend on how many shifts a search had tried.
+    pub fn factorize_with_shift(&mut self, d: &[f64], sigma: f64) -> Result<Inertia, FactorError> {
+        self.saved_diagonal.clear();
         for (c, &p) in self.diagonal.iter().enumerate() {
             if let Some(v) = self.k.get_mut(p) {
-                *v += scale * d[c];
+                self.saved_diagonal.push(*v);
+                *v += sigma * d[c];
             }
         }
+        let inertia = self.factorize();
+        let mut saved = self.saved_diagonal.iter();
+        for &p in &self.diagonal {
+            if let (Some(v), Some(&k)) = (self.k.get_mut(p), saved.next()) {
+                *v = k;
+            }
+        }
+        inertia
     }
 
     /// The residual r on the free DOFs (of the last evaluation).

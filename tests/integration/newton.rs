@@ -224,3 +224,29 @@ fn the_energy_line_search_lowers_the_potential_where_the_full_step_raises_it() {
     assert!(w_full > a.energy, "this state must be one where the full step raises W (else the test shows nothing)");
     assert!(step.step < 1.0 && w < a.energy, "the searched step lowers W");
 }
+
+/// A shifted factorization K + σM (every shift a descent method tries, `descent::definite`)
+/// must leave the assembled tangent as it was, bit for bit: otherwise K, its products and the
+/// escape directions would depend on how many shifts a search tried. Checked on a sheared
+/// sheet's tangent at the seeded start with shifts whose σMᵢ are not exact in K's last bits;
+/// and σ = 0 must give the unshifted factorization's inertia.
+#[test]
+fn a_shifted_factorization_leaves_the_tangent_bit_for_bit() {
+    use wrinkle::scene::membrane::Membrane;
+    use wrinkle::solver::{Counted, Shell};
+    let m = Membrane { nx: 38, ny: 13, ..Membrane::shear() };
+    let (model, state) = m.build().unwrap();
+    let mut ev = Counted::new(Shell::new(&model, 1).unwrap(), 1.0).unwrap();
+    ev.tangent(&state);
+    let k0: Vec<u64> = ev.tangent_values().iter().map(|v| v.to_bits()).collect();
+    let mut mass = vec![0.0; ev.r().len()];
+    ev.gerschgorin_mass(1.0, &mut mass);
+    let unshifted = ev.factorize().unwrap();
+    assert_eq!(ev.factorize_with_shift(&mass, 0.0).unwrap(), unshifted);
+    for k in 0..12 {
+        let sigma = 1.234_567e-2 / 3f64.powi(k);
+        ev.factorize_with_shift(&mass, sigma).unwrap();
+    }
+    let changed = ev.tangent_values().iter().zip(&k0).filter(|(v, b)| v.to_bits() != **b).count();
+    assert_eq!(changed, 0, "{changed} tangent entries changed by the shifts");
+}
