@@ -35,6 +35,9 @@ pub struct EndGame {
     /// The next check waits until the descent is at rest.
     wait: bool,
     last_fall: f64,
+    /// The shift of the last escape's inverse iteration, where the next one's search starts
+    /// (`smallest_definite_shift`).
+    shift: Option<f64>,
 }
 
 /// Steps after an escape within which a saddle found again counts as the one just left.
@@ -66,10 +69,11 @@ impl EndGame {
         false
     }
 
-    /// An escape: the next check waits for rest if this saddle was found beside the last one.
-    fn escaped(&mut self) {
+    /// An escape whose inverse iteration used the shift σ: the next check waits for rest if
+    /// this saddle was found beside the last one.
+    fn escaped(&mut self, sigma: f64) {
         let wait = self.since_escape.is_some_and(|steps| steps <= BESIDE_STEPS);
-        *self = EndGame { since_escape: Some(0), wait, last_fall: f64::INFINITY };
+        *self = EndGame { since_escape: Some(0), wait, last_fall: f64::INFINITY, shift: Some(sigma) };
     }
 }
 
@@ -156,32 +160,50 @@ pub fn factorize_shifted<P: Problem>(ev: &mut Counted<P>, state: &State, mass: &
     false
 }
 
+/// The smallest shift σ = σ₀·4ᵏ (k ∈ ℤ) for which K + σM is positive definite, K the last
+/// assembled tangent, which the caller knows to be indefinite; its factorization is left in
+/// the workspace. None when none of `MAX_REJECTIONS` shifts tried is definite.
+///
+/// K + σM is definite exactly for σ > −λ_min, so the answer is the lattice point just above
+/// the highest indefinite one, wherever the search starts. With a `hint` (the shift an
+/// earlier escape of the same descent ended on: successive saddles of one descent have
+/// similar λ_min) it starts one lattice step below the hint and goes up one step at a time: an
+/// ascent ends on the definite factorization, with none to redo. Without one, or from a start
+/// already definite, it goes down two steps at a time and then tries the point between: j
+/// quarterings below σ₀ cost about j/2 + 3 factorizations instead of the j + 3 of one step at
+/// a time (the search up to 0.9.2), for the same σ.
+fn smallest_definite_shift<P: Problem>(ev: &mut Counted<P>, mass: &[f64], sigma0: f64, hint: Option<f64>) -> Option<f64> {
+    let at = |k: i32| sigma0 * 4f64.powi(k);
+    let mut k = match hint {
+        Some(h) if h > 0.0 && h.is_finite() => ((h / sigma0).ln() / 4f64.ln()).round() as i32 - 1,
+        _ => 0,
+    };
+    let (mut lowest_definite, mut highest_indefinite) = (None, None);
+    for _ in 0..MAX_REJECTIONS {
+        let is_definite = definite(ev, mass, at(k));
+        if is_definite {
+            lowest_definite = Some(k);
+        } else {
+            highest_indefinite = Some(k);
+        }
+        match (lowest_definite, highest_indefinite) {
+            (Some(d), Some(i)) if d <= i + 1 => return (is_definite || definite(ev, mass, at(d))).then(|| at(d)),
+            (_, Some(i)) => k = i + 1,
+            (Some(d), None) => k = d - 2,
+            (None, None) => return None,
+        }
+    }
+    None
+}
+
 /// The direction x (‖x‖_M = 1) of the lowest eigenvalue of K x = λ M x, K the last assembled
 /// tangent, by inverse iteration x ← (K + σM)⁻¹ M x with the smallest positive definite shift
-/// of the form σ₀·4ᵏ: the dominant eigenvalue of (K + σM)⁻¹M is 1/(λ_min + σ), and the closer σ
-/// to −λ_min, the faster it separates. Returns σ (its factorization is left in the workspace)
-/// and x; None when no shift is positive definite. A fixed start vector keeps it reproducible.
-pub fn lowest_mode<P: Problem>(ev: &mut Counted<P>, mass: &[f64], sigma0: f64) -> Option<(f64, Vec<f64>)> {
-    let mut sigma = sigma0;
-    let mut last_definite = None;
-    for _ in 0..MAX_REJECTIONS {
-        if definite(ev, mass, sigma) {
-            last_definite = Some(sigma);
-            sigma /= 4.0;
-        } else if last_definite.is_some() {
-            break;
-        } else {
-            sigma *= 4.0;
-        }
-        // Four decades below a definite shift is close enough to 0 for the iteration.
-        if last_definite.is_some_and(|s| s > sigma * 1e4) {
-            break;
-        }
-    }
-    let sigma = last_definite?;
-    if !definite(ev, mass, sigma) {
-        return None;
-    }
+/// of the form σ₀·4ᵏ (`smallest_definite_shift`, from `hint` if given): the dominant
+/// eigenvalue of (K + σM)⁻¹M is 1/(λ_min + σ), and the closer σ to −λ_min, the faster it
+/// separates. Returns σ (its factorization is left in the workspace) and x; None when no
+/// shift is positive definite. A fixed start vector keeps it reproducible.
+pub fn lowest_mode<P: Problem>(ev: &mut Counted<P>, mass: &[f64], sigma0: f64, hint: Option<f64>) -> Option<(f64, Vec<f64>)> {
+    let sigma = smallest_definite_shift(ev, mass, sigma0, hint)?;
     let n = mass.len();
     let mut x: Vec<f64> = (0..n).map(|i| 1.0 + ((i * 7919) % 104729) as f64 / 104729.0).collect();
     // The caller knows K has a negative eigenvalue: iterate until the Rayleigh quotient xᵀKx
@@ -212,22 +234,23 @@ pub fn lowest_mode<P: Problem>(ev: &mut Counted<P>, mass: &[f64], sigma0: f64) -
 enum Stability {
     /// No negative pivot.
     Stable(Inertia),
-    /// Negative pivots, and the direction of the lowest eigenvalue.
-    Saddle(Inertia, Vec<f64>),
+    /// Negative pivots, the direction of the lowest eigenvalue and the shift its inverse
+    /// iteration used.
+    Saddle(Inertia, Vec<f64>, f64),
     /// The tangent or its factorization was not finite, or no shift was definite.
     Failed,
 }
 
 /// Inertia of K (the workspace's tangent, the state's) and, if it has negative pivots, its
 /// direction of negative curvature.
-fn stability<P: Problem>(ev: &mut Counted<P>, mass: &mut [f64], mass_safety: f64, dtau: f64) -> Stability {
+fn stability<P: Problem>(ev: &mut Counted<P>, mass: &mut [f64], mass_safety: f64, dtau: f64, hint: Option<f64>) -> Stability {
     let Ok(inertia) = ev.factorize() else { return Stability::Failed };
     if inertia.negative == 0 {
         return Stability::Stable(inertia);
     }
     ev.gerschgorin_mass(mass_safety, mass);
-    match lowest_mode(ev, mass, 1.0 / dtau) {
-        Some((_, x)) => Stability::Saddle(inertia, x),
+    match lowest_mode(ev, mass, 1.0 / dtau, hint) {
+        Some((sigma, x)) => Stability::Saddle(inertia, x, sigma),
         None => Stability::Failed,
     }
 }
@@ -242,7 +265,7 @@ fn stability<P: Problem>(ev: &mut Counted<P>, mass: &mut [f64], mass_safety: f64
 /// assembles it first).
 #[allow(clippy::too_many_arguments)]
 pub fn settle<P: Problem>(ev: &mut Counted<P>, state: &mut State, r: &[f64], mass: &mut [f64], mass_safety: f64, dtau: f64, end: &mut EndGame, exec: &mut Executor) -> bool {
-    match stability(ev, mass, mass_safety, dtau) {
+    match stability(ev, mass, mass_safety, dtau, end.shift) {
         Stability::Stable(inertia) => {
             exec.report.final_inertia = Some(inertia);
             exec.report.outcome = Outcome::Converged;
@@ -252,14 +275,14 @@ pub fn settle<P: Problem>(ev: &mut Counted<P>, state: &mut State, r: &[f64], mas
             exec.report.outcome = Outcome::Diverged;
             true
         }
-        Stability::Saddle(inertia, x) => {
+        Stability::Saddle(inertia, x, sigma) => {
             if exec.report.escapes == MAX_ESCAPES || !escape(ev, state, r, &x) {
                 exec.report.final_inertia = Some(inertia);
                 exec.report.outcome = Outcome::Converged;
                 return true;
             }
             exec.report.escapes += 1;
-            end.escaped();
+            end.escaped(sigma);
             false
         }
     }
@@ -321,16 +344,16 @@ mod tests {
         assert!(end.due(below, r_tol, potential) && !end.due(above, r_tol, potential));
         assert!(!end.rests(below, r_tol), "no wait: a failed search shrinks the step");
         // The first escape: the check is due at R <= r_tol, as before it.
-        end.escaped();
+        end.escaped(1.0);
         assert!(end.due(below, r_tol, potential), "one escape: the check is due at R <= r_tol");
         assert!(!end.due(above, r_tol, potential));
         // A saddle found after a descent of more than BESIDE_STEPS steps: no wait.
         (0..=BESIDE_STEPS).for_each(|_| end.stepped(1.0));
-        end.escaped();
+        end.escaped(1.0);
         assert!(end.due(below, r_tol, potential), "the last descent went on: no wait");
         // A saddle found again within BESIDE_STEPS steps of the last escape: wait for rest.
         end.stepped(1.0);
-        end.escaped();
+        end.escaped(1.0);
         assert!(!end.due(below, r_tol, potential), "R below r_tol beside the saddle just left");
         end.stepped(2e-9 * potential.abs());
         assert!(!end.due(below, r_tol, potential), "still falling along the saddle's valley");

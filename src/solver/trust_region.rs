@@ -79,7 +79,7 @@ pub fn solve<P: Problem>(ev: &mut Counted<P>, r_tol: f64, mass_safety: f64, max_
         let mut rejections = 0;
         // At a saddle with R ≤ r_tol the model's minimiser is a step of negative curvature.
         let mode = match saddle {
-            Some(i) => match lowest_mode(ev, &mass, sigma.max(NEWTON_SHIFT.sqrt())) {
+            Some(i) => match lowest_mode(ev, &mass, sigma.max(NEWTON_SHIFT.sqrt()), None) {
                 Some((_, z)) => Some(z),
                 None => {
                     exec.report.final_inertia = Some(i);
@@ -231,7 +231,7 @@ fn curvature_step<P: Problem>(ev: &mut Counted<P>, r: &[f64], z: &[f64], radius:
 /// with the root τ of the lower model value.
 #[allow(clippy::too_many_arguments)]
 fn hard_case<P: Problem>(ev: &mut Counted<P>, mass: &[f64], p: Vec<f64>, n: f64, delta: f64, s: f64, sigma: &mut f64, model_change: &dyn Fn(&Counted<P>, &[f64]) -> f64) -> Option<Step> {
-    let (s_mode, z) = lowest_mode(ev, mass, s.max(NEWTON_SHIFT.sqrt()))?;
+    let (s_mode, z) = lowest_mode(ev, mass, s.max(NEWTON_SHIFT.sqrt()), None)?;
     *sigma = s.max(s_mode);
     let b: f64 = p.iter().zip(&z).zip(mass).map(|((p, z), m)| p * m * z).sum();
     let disc = (b * b - (n * n - delta * delta)).max(0.0).sqrt();

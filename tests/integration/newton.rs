@@ -250,3 +250,55 @@ fn a_shifted_factorization_leaves_the_tangent_bit_for_bit() {
     let changed = ev.tangent_values().iter().zip(&k0).filter(|(v, b)| v.to_bits() != **b).count();
     assert_eq!(changed, 0, "{changed} tangent entries changed by the shifts");
 }
+
+/// The shift search of an escape (`descent::lowest_mode`): whatever shift it starts from (none,
+/// or an earlier escape's, above or below the answer), it must end on the smallest σ = σ₀·4ᵏ
+/// for which K + σM is positive definite, checked against its definition (K + σM definite,
+/// K + σM/4 not) on an indefinite tangent, with that shift's factorization left in the
+/// workspace (a solve with it satisfies (K + σM)x = b), and a start one step below the answer
+/// must cost two factorizations.
+#[test]
+fn an_escapes_shift_search_ends_on_the_smallest_definite_shift_from_any_start() {
+    use wrinkle::scene::membrane::Membrane;
+    use wrinkle::solver::descent::lowest_mode;
+    use wrinkle::solver::dr::{Damping, DynamicRelaxation, MassSettings, Tolerances};
+    use wrinkle::solver::{Budget, Counted, Executor, Shell};
+    let m = Membrane { nx: 38, ny: 13, ..Membrane::shear() };
+    let (model, mut state) = m.build().unwrap();
+    let mut ev = Counted::new(Shell::new(&model, 1).unwrap(), 1.0).unwrap();
+    let mut dr = DynamicRelaxation::new(&model, Damping::Kinetic, MassSettings::default());
+    let mut exec = Executor::new(&Budget::default(), 1000);
+    dr.run(&mut ev, &mut state, Tolerances { r_tol: 0.0, u_tol: 0.0 }, 1500, &mut exec);
+    ev.tangent(&state);
+    let negative = ev.factorize().unwrap().negative;
+    assert!(negative > 0, "the test needs an indefinite tangent");
+    let mut mass = vec![0.0; ev.r().len()];
+    ev.gerschgorin_mass(1.0, &mut mass);
+    let sigma0 = 1e-2;
+    let is_definite = |ev: &mut Counted<Shell>, s: f64| ev.factorize_with_shift(&mass, s).unwrap().negative == 0;
+    // The answer by its definition: down from σ₀ one step at a time to the last definite.
+    let mut answer = sigma0;
+    while is_definite(&mut ev, answer / 4.0) {
+        answer /= 4.0;
+    }
+    for hint in [None, Some(answer), Some(answer * 64.0), Some(1.3 * answer / 64.0), Some(1e3), Some(sigma0)] {
+        let before = ev.counts.factorizations;
+        let (sigma, _) = lowest_mode(&mut ev, &mass, sigma0, hint).expect("a definite shift exists");
+        let tries = ev.counts.factorizations - before;
+        // The factorization left in the workspace is K + σM's.
+        let b: Vec<f64> = (0..mass.len()).map(|i| ((i % 5) as f64 - 2.0) * mass[i]).collect();
+        let x = ev.solve_with(&b).to_vec();
+        let kx = ev.tangent_times(&x);
+        let misfit = kx.iter().zip(&x).zip(&mass).zip(&b).map(|(((k, x), m), b)| (k + sigma * m * x - b).powi(2)).sum::<f64>().sqrt();
+        let norm = b.iter().map(|b| b * b).sum::<f64>().sqrt();
+        assert!(misfit <= 1e-8 * norm, "hint {hint:?}: the workspace holds another factorization (misfit {misfit:e})");
+        let k = (sigma / sigma0).log(4.0);
+        assert!((k - k.round()).abs() < 1e-9, "hint {hint:?}: σ = {sigma:e} is not σ₀·4ᵏ");
+        assert!(is_definite(&mut ev, sigma) && !is_definite(&mut ev, sigma / 4.0), "hint {hint:?}: σ = {sigma:e} is not the smallest definite shift");
+        eprintln!("hint {hint:?}: σ = {sigma:e} after {tries} factorizations ({negative} negative pivots)");
+        assert_eq!(sigma, answer, "hint {hint:?}");
+        if hint == Some(answer) {
+            assert_eq!(tries, 2, "a start one step below the answer: one indefinite, one definite");
+        }
+    }
+}
