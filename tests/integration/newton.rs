@@ -192,14 +192,11 @@ fn newton_reports_typed_outcomes_instead_of_panicking() {
     assert_eq!(rep.factorizations, rep.history.len());
 }
 
-/// The energy line search of the hybrid's Newton phases (an extension, design.md §3.2): on a
-/// sheared sheet part-way through DR, where the wrinkled state is not yet reached, the full
-/// Newton step raises the potential; the searched step must lower it (Armijo) with t < 1.
-#[test]
-fn the_energy_line_search_lowers_the_potential_where_the_full_step_raises_it() {
+/// The sheared sheet at 38 × 13 part-way through DR (1 500 kinetic steps from the seeded
+/// start): not yet wrinkled, its tangent indefinite.
+fn part_relaxed_sheet() -> (wrinkle::model::Model, State) {
     use wrinkle::scene::membrane::Membrane;
     use wrinkle::solver::dr::{Damping, DynamicRelaxation, MassSettings, Tolerances};
-    use wrinkle::solver::newton::backtrack;
     use wrinkle::solver::{Budget, Counted, Executor, Shell};
     let m = Membrane { nx: 38, ny: 13, ..Membrane::shear() };
     let (model, mut state) = m.build().unwrap();
@@ -207,6 +204,18 @@ fn the_energy_line_search_lowers_the_potential_where_the_full_step_raises_it() {
     let mut dr = DynamicRelaxation::new(&model, Damping::Kinetic, MassSettings::default());
     let mut exec = Executor::new(&Budget::default(), 1000);
     dr.run(&mut ev, &mut state, Tolerances { r_tol: 0.0, u_tol: 0.0 }, 1500, &mut exec);
+    (model, state)
+}
+
+/// The energy line search of the hybrid's Newton phases (an extension, design.md §3.2): on a
+/// sheared sheet part-way through DR, where the wrinkled state is not yet reached, the full
+/// Newton step raises the potential; the searched step must lower it (Armijo) with t < 1.
+#[test]
+fn the_energy_line_search_lowers_the_potential_where_the_full_step_raises_it() {
+    use wrinkle::solver::newton::backtrack;
+    use wrinkle::solver::{Counted, Shell};
+    let (model, mut state) = part_relaxed_sheet();
+    let mut ev = Counted::new(Shell::new(&model, 1).unwrap(), 1.0).unwrap();
     let a = ev.tangent(&state);
     let inertia = ev.factorize().unwrap();
     // The full step, for comparison.
@@ -259,16 +268,10 @@ fn a_shifted_factorization_leaves_the_tangent_bit_for_bit() {
 /// must cost two factorizations.
 #[test]
 fn an_escapes_shift_search_ends_on_the_smallest_definite_shift_from_any_start() {
-    use wrinkle::scene::membrane::Membrane;
     use wrinkle::solver::descent::lowest_mode;
-    use wrinkle::solver::dr::{Damping, DynamicRelaxation, MassSettings, Tolerances};
-    use wrinkle::solver::{Budget, Counted, Executor, Shell};
-    let m = Membrane { nx: 38, ny: 13, ..Membrane::shear() };
-    let (model, mut state) = m.build().unwrap();
+    use wrinkle::solver::{Counted, Shell};
+    let (model, state) = part_relaxed_sheet();
     let mut ev = Counted::new(Shell::new(&model, 1).unwrap(), 1.0).unwrap();
-    let mut dr = DynamicRelaxation::new(&model, Damping::Kinetic, MassSettings::default());
-    let mut exec = Executor::new(&Budget::default(), 1000);
-    dr.run(&mut ev, &mut state, Tolerances { r_tol: 0.0, u_tol: 0.0 }, 1500, &mut exec);
     ev.tangent(&state);
     let negative = ev.factorize().unwrap().negative;
     assert!(negative > 0, "the test needs an indefinite tangent");
