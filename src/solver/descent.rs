@@ -137,10 +137,10 @@ pub fn trial<P: Problem>(ev: &mut Counted<P>, state: &State, p: &[f64], t: f64) 
     Trial { state: s, potential, residual: a.residual, energy: a.energy }
 }
 
-/// Factorize K + σM (K the last assembled tangent) and take the shift off again; true when the
-/// shifted matrix is positive definite.
+/// Whether K + σM (K the last assembled tangent) is positive definite (`definite_with_shift`:
+/// LLᵀ, which gives up at the first pivot ≤ 0); when true its factor is in the workspace.
 pub fn definite<P: Problem>(ev: &mut Counted<P>, mass: &[f64], sigma: f64) -> bool {
-    matches!(ev.factorize_with_shift(mass, sigma), Ok(i) if i.negative == 0)
+    matches!(ev.definite_with_shift(mass, sigma), Ok(true))
 }
 
 /// Tangent at the state, M from it (Gerschgorin, `Counted::gerschgorin_mass`) and the LDLᵀ of

@@ -207,11 +207,25 @@ impl<P: Problem> Counted<P> {
         }
     }
 
-    /// Factorize K + σD (K the last assembled tangent, D a diagonal) and return its inertia.
-    /// K's diagonal is saved and put back bit for bit: adding σD and then subtracting it again
-    /// would leave round-off in K's last bits, so K (and every later shift, product and
-    /// escape direction) would depend on how many shifts a search had tried.
+    /// Factorize K + σD (K the last assembled tangent, D a diagonal) and return its inertia
+    /// (LDLᵀ).
     pub fn factorize_with_shift(&mut self, d: &[f64], sigma: f64) -> Result<Inertia, FactorError> {
+        self.shifted(d, sigma, |ldlt, k| ldlt.factorize(k))
+    }
+
+    /// Whether K + σD is positive definite, by LLᵀ (`SparseLdlt::factorize_definite`: a
+    /// shift that is not costs only the work up to its first pivot ≤ 0); when it is, its
+    /// factor serves the next solves.
+    pub fn definite_with_shift(&mut self, d: &[f64], sigma: f64) -> Result<bool, FactorError> {
+        self.shifted(d, sigma, |ldlt, k| ldlt.factorize_definite(k))
+    }
+
+    /// Run a factorization on K + σD, counted. K's diagonal is saved and put back bit for
+    /// bit: adding σD and then subtracting it again would leave round-off in K's last bits, so
+    /// K (and every later shift, product and escape direction) would depend on how many
+    /// shifts a search had tried.
+    fn shifted<T>(&mut self, d: &[f64], sigma: f64, factorize: impl FnOnce(&mut SparseLdlt, &[f64]) -> Result<T, FactorError>) -> Result<T, FactorError> {
+        self.counts.factorizations += 1;
         self.saved_diagonal.clear();
         for (c, &p) in self.diagonal.iter().enumerate() {
             if let Some(v) = self.k.get_mut(p) {
@@ -219,14 +233,14 @@ impl<P: Problem> Counted<P> {
                 *v += sigma * d[c];
             }
         }
-        let inertia = self.factorize();
+        let result = factorize(&mut self.ldlt, &self.k);
         let mut saved = self.saved_diagonal.iter();
         for &p in &self.diagonal {
             if let (Some(v), Some(&k)) = (self.k.get_mut(p), saved.next()) {
                 *v = k;
             }
         }
-        inertia
+        result
     }
 
     /// The residual r on the free DOFs (of the last evaluation).

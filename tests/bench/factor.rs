@@ -1,7 +1,8 @@
 //! What one `lbfgs` iteration costs against one factorization: the LDLᵀ of the sheared sheet's
 //! shifted tangent (`mitc4_rm`, seed 1, δ = 3 mm, at the seeded start, K + σ diag K with the
 //! smallest σ = 4ᵏ·1e-3 that is positive definite, as PTC's M/Δτ makes it), its
-//! factorization and one solve with it. Run with `cargo bench --bench factor`;
+//! factorization and one solve with it, as LDLᵀ and as LLᵀ (what the descents use for a
+//! shift, 0.9.3), and what rejecting the next smaller shift σ/4 (not definite) costs each. Run with `cargo bench --bench factor`;
 //! `WRINKLE_NX`/`WRINKLE_NY` (default 190 × 64, 2 mm) and `WRINKLE_REPEATS` (default 5) set
 //! the mesh and the runs; prints medians and the bandwidth a solve reaches (it reads L twice).
 
@@ -37,23 +38,36 @@ fn main() {
         sigma *= 4.0;
     };
     println!("shear {nx} × {ny}: {} equations, {} entries in L, σ = {sigma:.3e}; medians of {repeats} runs", asm.n(), ldlt.factor_len());
-    let (mut factor, mut solve) = (Vec::new(), Vec::new());
-    for _ in 0..repeats {
+    // The largest shift of the search that is not definite: what a rejected step costs.
+    let rejected = {
+        let mut ks = k.clone();
+        diagonal.iter().for_each(|&p| ks[p] *= 1.0 + sigma / 4.0);
+        ks
+    };
+    let (mut ldlt_factor, mut ldlt_solve, mut llt_factor, mut llt_solve, mut ldlt_reject, mut llt_reject) = Default::default();
+    let time = |f: &mut dyn FnMut(), out: &mut Vec<f64>, times: usize| {
         let t = Instant::now();
-        std::hint::black_box(ldlt.factorize(&shifted).expect("factorizes"));
-        factor.push(1e3 * t.elapsed().as_secs_f64());
-        let mut x: Vec<f64> = (0..asm.n()).map(|i| (i % 7) as f64 - 3.0).collect();
-        let solves = 10;
-        let t = Instant::now();
-        for _ in 0..solves {
-            ldlt.solve_in_place(&mut x);
-            std::hint::black_box(&x);
+        for _ in 0..times {
+            f();
         }
-        solve.push(1e3 * t.elapsed().as_secs_f64() / solves as f64);
+        out.push(1e3 * t.elapsed().as_secs_f64() / times as f64);
+    };
+    let solves = 10;
+    let mut x: Vec<f64> = (0..asm.n()).map(|i| (i % 7) as f64 - 3.0).collect();
+    for _ in 0..repeats {
+        time(&mut || assert!(ldlt.factorize(&shifted).expect("factorizes").negative == 0), &mut ldlt_factor, 1);
+        time(&mut || ldlt.solve_in_place(std::hint::black_box(&mut x)), &mut ldlt_solve, solves);
+        time(&mut || assert!(ldlt.factorize_definite(&shifted).expect("factorizes")), &mut llt_factor, 1);
+        time(&mut || ldlt.solve_in_place(std::hint::black_box(&mut x)), &mut llt_solve, solves);
+        time(&mut || assert!(ldlt.factorize(&rejected).expect("factorizes").negative > 0), &mut ldlt_reject, 1);
+        time(&mut || assert!(!ldlt.factorize_definite(&rejected).expect("factorizes")), &mut llt_reject, 1);
     }
     let med = |v: Vec<f64>| median(v).unwrap_or(f64::NAN);
-    let (f, s) = (med(factor), med(solve));
-    println!("| factorization (ms) | solve (ms) | factorization / solve | solve's bandwidth (GB/s) |");
-    println!("|---|---|---|---|");
-    println!("| {f:.1} | {s:.2} | {:.1} | {:.1} |", f / s, 16.0 * ldlt.factor_len() as f64 / (s * 1e6));
+    let (f, s) = (med(ldlt_factor), med(ldlt_solve));
+    println!("| factor | factorization (ms) | solve (ms) | factorization / solve | solve's bandwidth (GB/s) |");
+    println!("|---|---|---|---|---|");
+    println!("| LDLᵀ | {f:.1} | {s:.2} | {:.1} | {:.1} |", f / s, 16.0 * ldlt.factor_len() as f64 / (s * 1e6));
+    let (f, s) = (med(llt_factor), med(llt_solve));
+    println!("| LLᵀ | {f:.1} | {s:.2} | {:.1} | {:.1} |", f / s, 16.0 * ldlt.factor_len() as f64 / (s * 1e6));
+    println!("rejecting K + σM/4 (not definite): LDLᵀ {:.1} ms, LLᵀ {:.1} ms (stops at its first pivot ≤ 0)", med(ldlt_reject), med(llt_reject));
 }

@@ -207,6 +207,16 @@ fn part_relaxed_sheet() -> (wrinkle::model::Model, State) {
     (model, state)
 }
 
+/// ‖(K + σM)x − b‖/‖b‖ for x from a solve with the workspace's factorization, K its last
+/// tangent: small exactly when that factorization is K + σM's.
+fn shifted_solve_misfit(ev: &mut wrinkle::solver::Counted<wrinkle::solver::Shell>, mass: &[f64], sigma: f64) -> f64 {
+    let b: Vec<f64> = (0..mass.len()).map(|i| ((i % 5) as f64 - 2.0) * mass[i]).collect();
+    let x = ev.solve_with(&b).to_vec();
+    let kx = ev.tangent_times(&x);
+    let misfit = kx.iter().zip(&x).zip(mass).zip(&b).map(|(((k, x), m), b)| (k + sigma * m * x - b).powi(2)).sum::<f64>().sqrt();
+    misfit / b.iter().map(|b| b * b).sum::<f64>().sqrt()
+}
+
 /// The energy line search of the hybrid's Newton phases (an extension, design.md §3.2): on a
 /// sheared sheet part-way through DR, where the wrinkled state is not yet reached, the full
 /// Newton step raises the potential; the searched step must lower it (Armijo) with t < 1.
@@ -289,12 +299,8 @@ fn an_escapes_shift_search_ends_on_the_smallest_definite_shift_from_any_start() 
         let (sigma, _) = lowest_mode(&mut ev, &mass, sigma0, hint).expect("a definite shift exists");
         let tries = ev.counts.factorizations - before;
         // The factorization left in the workspace is K + σM's.
-        let b: Vec<f64> = (0..mass.len()).map(|i| ((i % 5) as f64 - 2.0) * mass[i]).collect();
-        let x = ev.solve_with(&b).to_vec();
-        let kx = ev.tangent_times(&x);
-        let misfit = kx.iter().zip(&x).zip(&mass).zip(&b).map(|(((k, x), m), b)| (k + sigma * m * x - b).powi(2)).sum::<f64>().sqrt();
-        let norm = b.iter().map(|b| b * b).sum::<f64>().sqrt();
-        assert!(misfit <= 1e-8 * norm, "hint {hint:?}: the workspace holds another factorization (misfit {misfit:e})");
+        let misfit = shifted_solve_misfit(&mut ev, &mass, sigma);
+        assert!(misfit <= 1e-8, "hint {hint:?}: the workspace holds another factorization (misfit {misfit:e})");
         let k = (sigma / sigma0).log(4.0);
         assert!((k - k.round()).abs() < 1e-9, "hint {hint:?}: σ = {sigma:e} is not σ₀·4ᵏ");
         assert!(is_definite(&mut ev, sigma) && !is_definite(&mut ev, sigma / 4.0), "hint {hint:?}: σ = {sigma:e} is not the smallest definite shift");
@@ -304,4 +310,33 @@ fn an_escapes_shift_search_ends_on_the_smallest_definite_shift_from_any_start() 
             assert_eq!(tries, 2, "a start one step below the answer: one indefinite, one definite");
         }
     }
+}
+
+/// Definiteness by LLᵀ (`Counted::definite_with_shift`, which stops at the first pivot ≤ 0)
+/// against the inertia of the LDLᵀ (Sylvester: no negative pivot ⇔ positive definite), on an
+/// indefinite tangent shifted by σM for σ across the definiteness threshold; where it is
+/// definite its factor must solve (K + σM)x = b.
+#[test]
+fn definiteness_by_cholesky_agrees_with_the_ldlt_inertia_and_its_factor_solves() {
+    use wrinkle::solver::{Counted, Shell};
+    let (model, state) = part_relaxed_sheet();
+    let mut ev = Counted::new(Shell::new(&model, 1).unwrap(), 1.0).unwrap();
+    ev.tangent(&state);
+    let mut mass = vec![0.0; ev.r().len()];
+    ev.gerschgorin_mass(1.0, &mut mass);
+    let (mut definite, mut indefinite) = (0, 0);
+    for k in 0..16 {
+        let sigma = 1e-1 / 2f64.powi(k);
+        let by_ldlt = ev.factorize_with_shift(&mass, sigma).unwrap().negative == 0;
+        let by_llt = ev.definite_with_shift(&mass, sigma).unwrap();
+        assert_eq!(by_llt, by_ldlt, "σ = {sigma:e}");
+        if by_llt {
+            definite += 1;
+            let misfit = shifted_solve_misfit(&mut ev, &mass, sigma);
+            assert!(misfit <= 1e-8, "σ = {sigma:e}: misfit {misfit:e}");
+        } else {
+            indefinite += 1;
+        }
+    }
+    assert!(definite > 0 && indefinite > 0, "the shifts must straddle the threshold ({definite} definite, {indefinite} not)");
 }
