@@ -12,7 +12,7 @@ use crate::model::state::State;
 /// Indefinite shifts in a row before a method gives up (Δτ has then shrunk by 4⁶⁰).
 pub const MAX_REJECTIONS: usize = 60;
 /// Escapes from saddles (`escape`) before a method reports the saddle.
-const MAX_ESCAPES: usize = 20;
+pub const MAX_ESCAPES: usize = 20;
 /// Fall of Π in one step, relative to |Π|, below which a descent that waits for rest is at rest
 /// (`EndGame`): ten times the 1e-14 of |Π| that PTC takes as Π's round-off, and a thousandth or
 /// less of what an escape along a saddle's shallow valley gains (5e-10–3e-9 of |Π| on the
@@ -234,23 +234,26 @@ pub fn lowest_mode<P: Problem>(ev: &mut Counted<P>, mass: &[f64], sigma0: f64, h
 enum Stability {
     /// No negative pivot.
     Stable(Inertia),
-    /// Negative pivots, the direction of the lowest eigenvalue and the shift its inverse
-    /// iteration used.
-    Saddle(Inertia, Vec<f64>, f64),
+    /// K is not positive definite: the direction of its lowest eigenvalue and the shift its
+    /// inverse iteration used.
+    Saddle(Vec<f64>, f64),
     /// The tangent or its factorization was not finite, or no shift was definite.
     Failed,
 }
 
-/// Inertia of K (the workspace's tangent, the state's) and, if it has negative pivots, its
-/// direction of negative curvature.
+/// Whether K (the workspace's tangent, the state's) is positive definite and, if not, its
+/// direction of negative curvature. LLᵀ decides it (`Counted::factorize_if_definite`): at a
+/// saddle it stops at the first pivot ≤ 0, and an escape needs no count of the negative
+/// pivots; `settle` factorizes K as LDLᵀ for them only if it reports the saddle.
 fn stability<P: Problem>(ev: &mut Counted<P>, mass: &mut [f64], mass_safety: f64, dtau: f64, hint: Option<f64>) -> Stability {
-    let Ok(inertia) = ev.factorize() else { return Stability::Failed };
-    if inertia.negative == 0 {
-        return Stability::Stable(inertia);
+    match ev.factorize_if_definite() {
+        Ok(true) => return Stability::Stable(Inertia { negative: 0, positive: mass.len() }),
+        Ok(false) => {}
+        Err(_) => return Stability::Failed,
     }
     ev.gerschgorin_mass(mass_safety, mass);
     match lowest_mode(ev, mass, 1.0 / dtau, hint) {
-        Some((sigma, x)) => Stability::Saddle(inertia, x, sigma),
+        Some((sigma, x)) => Stability::Saddle(x, sigma),
         None => Stability::Failed,
     }
 }
@@ -275,10 +278,17 @@ pub fn settle<P: Problem>(ev: &mut Counted<P>, state: &mut State, r: &[f64], mas
             exec.report.outcome = Outcome::Diverged;
             true
         }
-        Stability::Saddle(inertia, x, sigma) => {
-            if exec.report.escapes == MAX_ESCAPES || !escape(ev, state, r, &x) {
-                exec.report.final_inertia = Some(inertia);
-                exec.report.outcome = Outcome::Converged;
+        Stability::Saddle(x, sigma) => {
+            if exec.report.escapes >= MAX_ESCAPES || !escape(ev, state, r, &x) {
+                // The saddle is the end: its inertia, from K (still the state's: an escape
+                // that finds no move leaves the state and K as they were).
+                match ev.factorize() {
+                    Ok(inertia) => {
+                        exec.report.final_inertia = Some(inertia);
+                        exec.report.outcome = Outcome::Converged;
+                    }
+                    Err(_) => exec.report.outcome = Outcome::Diverged,
+                }
                 return true;
             }
             exec.report.escapes += 1;

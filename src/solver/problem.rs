@@ -207,6 +207,13 @@ impl<P: Problem> Counted<P> {
         }
     }
 
+    /// Whether the last assembled tangent is positive definite, by LLᵀ (`definite_with_shift`
+    /// with no shift); when it is, its factor serves the next solves.
+    pub fn factorize_if_definite(&mut self) -> Result<bool, FactorError> {
+        self.counts.factorizations += 1;
+        self.ldlt.factorize_definite(&self.k)
+    }
+
     /// Factorize K + σD (K the last assembled tangent, D a diagonal) and return its inertia
     /// (LDLᵀ).
     pub fn factorize_with_shift(&mut self, d: &[f64], sigma: f64) -> Result<Inertia, FactorError> {

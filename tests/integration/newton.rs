@@ -340,3 +340,27 @@ fn definiteness_by_cholesky_agrees_with_the_ldlt_inertia_and_its_factor_solves()
     }
     assert!(definite > 0 && indefinite > 0, "the shifts must straddle the threshold ({definite} definite, {indefinite} not)");
 }
+
+/// A descent that gives up on a saddle (`descent::settle` after `MAX_ESCAPES` escapes) must
+/// report the saddle's inertia, K's negative pivots by Sylvester's law (the LDLᵀ's count), and
+/// leave the state where it was; here on the part-relaxed sheet, whose tangent is indefinite.
+#[test]
+fn a_descent_that_gives_up_on_a_saddle_reports_its_negative_pivots() {
+    use wrinkle::solver::descent::{settle, EndGame, MAX_ESCAPES};
+    use wrinkle::solver::{Budget, Counted, Executor, Outcome, Shell};
+    let (model, mut state) = part_relaxed_sheet();
+    let mut ev = Counted::new(Shell::new(&model, 1).unwrap(), 1.0).unwrap();
+    ev.tangent(&state);
+    let expected = ev.factorize().unwrap();
+    assert!(expected.negative > 0, "the test needs an indefinite tangent");
+    let r = ev.r().to_vec();
+    let mut mass = vec![0.0; r.len()];
+    let mut exec = Executor::new(&Budget::default(), 1000);
+    exec.report.escapes = MAX_ESCAPES;
+    let before = state.clone();
+    let ends = settle(&mut ev, &mut state, &r, &mut mass, 1.0, 1.0, &mut EndGame::default(), &mut exec);
+    assert!(ends && exec.report.outcome == Outcome::Converged);
+    assert_eq!(exec.report.final_inertia, Some(expected));
+    assert_eq!(exec.report.escapes, MAX_ESCAPES, "no escape after the last one");
+    assert!(state == before, "the state must not move");
+}
