@@ -143,7 +143,7 @@ pub fn definite<P: Problem>(ev: &mut Counted<P>, mass: &[f64], sigma: f64) -> bo
     matches!(ev.definite_with_shift(mass, sigma), Ok(true))
 }
 
-/// Tangent at the state, M from it (Gerschgorin, `Counted::gerschgorin_mass`) and the LDLᵀ of
+/// Tangent at the state, M from it (Gerschgorin, `Counted::gerschgorin_mass`) and the LLᵀ of
 /// K + M/Δτ, Δτ quartered until it is positive definite; false when no shift is.
 pub fn factorize_shifted<P: Problem>(ev: &mut Counted<P>, state: &State, mass: &mut [f64], mass_safety: f64, dtau: &mut f64) -> bool {
     let a = ev.tangent(state);

@@ -1,7 +1,7 @@
 //! The discrete problem every solver acts on, and the one workspace per case that evaluates it.
 //!
 //! [`Problem`] is what a solver may ask (internal force, tangent, the sparsity pattern);
-//! [`Counted`] wraps a problem with its force and tangent buffers, its LDLᵀ and the counts of
+//! [`Counted`] wraps a problem with its force and tangent buffers, its factor and the counts of
 //! every evaluation (summary columns `residual_evals`, `tangent_evals`, `factorizations`).
 //! Solvers evaluate only through a `Counted`, so no count is kept by hand, and DR and Newton
 //! share one set of buffers (one K array per case).
@@ -72,7 +72,8 @@ pub struct Counts {
     pub residual_evals: usize,
     /// Tangent assemblies.
     pub tangent_evals: usize,
-    /// LDLᵀ factorizations.
+    /// Factorizations tried (LDLᵀ, and LLᵀ of shifts asked only whether they are definite,
+    /// counted whether or not they stop early).
     pub factorizations: usize,
 }
 

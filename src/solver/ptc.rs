@@ -3,7 +3,7 @@
 //!   (K + M/Δτ) Δu = r,
 //! with M DR's fictitious mass (Underwood's Gerschgorin bound of the current K), a backward
 //! Euler step of the gradient flow M u̇ = r. A step is taken only when the shifted matrix is
-//! positive definite (its LDLᵀ has no negative pivot) and the total potential Π = W − λFᵀu
+//! positive definite (its LLᵀ exists: no pivot ≤ 0) and the total potential Π = W − λFᵀu
 //! falls; otherwise Δτ shrinks and the step is tried again. So the iteration descends Π; as Δτ
 //! grows the step becomes Newton's. At R ≤ r_tol the unshifted tangent is factorized: with a
 //! negative pivot the state is a saddle, left along its lowest mode (`descent::escape`, as

@@ -1,5 +1,5 @@
 //! Method `lbfgs`: limited-memory BFGS on the total potential Π (Nocedal 1980; Nocedal &
-//! Wright 2006, alg. 7.4), preconditioned by the LDLᵀ of PTC's shifted tangent K + M/Δτ
+//! Wright 2006, alg. 7.4), preconditioned by the LLᵀ of PTC's shifted tangent K + M/Δτ
 //! (`ptc` module; M is DR's fictitious mass). It keeps a factorization for many steps.
 //!
 //! Why: PTC takes one factorization per step and a third of them are rejected; a residual

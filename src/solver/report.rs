@@ -142,7 +142,7 @@ pub struct SolveReport {
     pub dr_steps: usize,
     /// Newton iterations.
     pub nr_iterations: usize,
-    /// LDLᵀ factorizations.
+    /// Factorizations tried (`Counts::factorizations`).
     pub factorizations: usize,
     /// Hybrid: stability-gate checks of DR states (each one tangent and one factorization,
     /// included in `tangent_evals` and `factorizations`).

@@ -22,8 +22,8 @@ pub enum Method {
     Ptc,
     /// FIRE 2.0 on DR's fictitious mass (`dr::Damping::Fire`): no factorization.
     Fire,
-    /// L-BFGS on Π preconditioned by PTC's shifted LDLᵀ, kept for many steps, with escapes
-    /// along negative curvature (`quasi_newton` module).
+    /// L-BFGS on Π preconditioned by the factor of PTC's shifted tangent, kept for many
+    /// steps, with escapes along negative curvature (`quasi_newton` module).
     Lbfgs,
     /// Newton on Π in a trust region of the fictitious mass's norm, with steps of negative
     /// curvature where the inertia shows negative pivots (`trust_region` module).
@@ -260,7 +260,7 @@ pub static METHOD: ParamDef = ParamDef {
     column: Some("method"),
     kind: Kind::Choice(Method::NAMES),
     unit: "",
-    doc: "hybrid (the paper's improved DR), kinetic or adaptive DR, plain Newton, ptc (pseudo-transient continuation), fire (FIRE 2.0), lbfgs (L-BFGS preconditioned by the shifted LDLᵀ) or trust_region (trust-region Newton with negative curvature)",
+    doc: "hybrid (the paper's improved DR), kinetic or adaptive DR, plain Newton, ptc (pseudo-transient continuation), fire (FIRE 2.0), lbfgs (L-BFGS preconditioned by the shifted tangent's factor) or trust_region (trust-region Newton with negative curvature)",
     in_id: InId::Always,
     scope: Scope::Case,
     axis: None,

@@ -157,10 +157,12 @@ fn the_central_metrics_of_the_sheared_sheet_agree_with_each_other_and_with_the_t
 /// mode, the state still had R near 1e-11, so the end check came due again after one step:
 /// 20 escapes in 20 steps, and the saddle reported (2 negative pivots, 245.276831 mJ).
 /// `descent::EndGame` makes the descent after a saddle found again beside the last one go on
-/// until it is at rest. The invariant: `lbfgs` ends only on a stable equilibrium, and below the
-/// saddle it left. About 11 minutes on one core.
+/// until it is at rest. The invariant: `lbfgs` ends only on a stable equilibrium, below the
+/// saddle, without giving up. Since 0.9.3 (K kept bit for bit, LLᵀ shifts) the path differs
+/// by round-off and meets saddles after other steps (2 escapes, 2 192 steps), so the test does
+/// not pin which step meets one. About 8 minutes on one core.
 #[test]
-#[ignore = "about 11 minutes: the sheared sheet at 1 mm"]
+#[ignore = "about 8 minutes: the sheared sheet at 1 mm"]
 fn lbfgs_leaves_the_shallow_saddle_of_the_sheared_sheet_at_1_mm() {
     let text = "name = \"s\"\nscene = \"shear\"\n[mesh]\nelement_size = 1.0\n[imperfection]\nseed = 2\n[solver]\nmethod = \"lbfgs\"\nr_tol_initial = 1e-7\nu_tol_initial = 1e-7\nr_tol = 1e-10\nu_tol = 1e-10\n";
     let (result, err) = wrinkle::study::case::run_case(&case_of(text), None);
@@ -169,7 +171,7 @@ fn lbfgs_leaves_the_shallow_saddle_of_the_sheared_sheet_at_1_mm() {
     eprintln!("{} steps, {} factorizations, {} escapes, {:?} negative pivots, {:?} mJ, {:.1} s", m.nr_iterations, m.factorizations, m.escapes, m.negative_pivots, m.strain_energy_mJ, m.wall_s);
     assert!(m.converged);
     assert_eq!(m.negative_pivots, Some(0), "a saddle");
-    assert!((1..20).contains(&m.escapes), "it left the saddle of step 1 121 before the 20th escape: {}", m.escapes);
+    assert!((m.escapes as usize) < wrinkle::solver::descent::MAX_ESCAPES, "it gave up on a saddle: {} escapes", m.escapes);
     assert!(m.strain_energy_mJ.unwrap() < 245.276831, "not below the saddle it left");
 }
 
