@@ -207,6 +207,17 @@ fn part_relaxed_sheet() -> (wrinkle::model::Model, State) {
     (model, state)
 }
 
+/// The workspace of a case at `state`, its tangent assembled, and that tangent's Gerschgorin
+/// mass M (safety 1), the M of the shifts K + σM.
+fn tangent_and_mass<'m>(model: &'m wrinkle::model::Model, state: &State) -> (wrinkle::solver::Counted<wrinkle::solver::Shell<'m>>, Vec<f64>) {
+    use wrinkle::solver::{Counted, Shell};
+    let mut ev = Counted::new(Shell::new(model, 1).unwrap(), 1.0).unwrap();
+    ev.tangent(state);
+    let mut mass = vec![0.0; ev.r().len()];
+    ev.gerschgorin_mass(1.0, &mut mass);
+    (ev, mass)
+}
+
 /// ‖(K + σM)x − b‖/‖b‖ for x from a solve with the workspace's factorization, K its last
 /// tangent: small exactly when that factorization is K + σM's.
 fn shifted_solve_misfit(ev: &mut wrinkle::solver::Counted<wrinkle::solver::Shell>, mass: &[f64], sigma: f64) -> f64 {
@@ -252,14 +263,10 @@ fn the_energy_line_search_lowers_the_potential_where_the_full_step_raises_it() {
 #[test]
 fn a_shifted_factorization_leaves_the_tangent_bit_for_bit() {
     use wrinkle::scene::membrane::Membrane;
-    use wrinkle::solver::{Counted, Shell};
     let m = Membrane { nx: 38, ny: 13, ..Membrane::shear() };
     let (model, state) = m.build().unwrap();
-    let mut ev = Counted::new(Shell::new(&model, 1).unwrap(), 1.0).unwrap();
-    ev.tangent(&state);
+    let (mut ev, mass) = tangent_and_mass(&model, &state);
     let k0: Vec<u64> = ev.tangent_values().iter().map(|v| v.to_bits()).collect();
-    let mut mass = vec![0.0; ev.r().len()];
-    ev.gerschgorin_mass(1.0, &mut mass);
     let unshifted = ev.factorize().unwrap();
     assert_eq!(ev.factorize_with_shift(&mass, 0.0).unwrap(), unshifted);
     for k in 0..12 {
@@ -281,12 +288,9 @@ fn an_escapes_shift_search_ends_on_the_smallest_definite_shift_from_any_start() 
     use wrinkle::solver::descent::lowest_mode;
     use wrinkle::solver::{Counted, Shell};
     let (model, state) = part_relaxed_sheet();
-    let mut ev = Counted::new(Shell::new(&model, 1).unwrap(), 1.0).unwrap();
-    ev.tangent(&state);
+    let (mut ev, mass) = tangent_and_mass(&model, &state);
     let negative = ev.factorize().unwrap().negative;
     assert!(negative > 0, "the test needs an indefinite tangent");
-    let mut mass = vec![0.0; ev.r().len()];
-    ev.gerschgorin_mass(1.0, &mut mass);
     let sigma0 = 1e-2;
     let is_definite = |ev: &mut Counted<Shell>, s: f64| ev.factorize_with_shift(&mass, s).unwrap().negative == 0;
     // The answer by its definition: down from σ₀ one step at a time to the last definite.
@@ -318,12 +322,8 @@ fn an_escapes_shift_search_ends_on_the_smallest_definite_shift_from_any_start() 
 /// definite its factor must solve (K + σM)x = b.
 #[test]
 fn definiteness_by_cholesky_agrees_with_the_ldlt_inertia_and_its_factor_solves() {
-    use wrinkle::solver::{Counted, Shell};
     let (model, state) = part_relaxed_sheet();
-    let mut ev = Counted::new(Shell::new(&model, 1).unwrap(), 1.0).unwrap();
-    ev.tangent(&state);
-    let mut mass = vec![0.0; ev.r().len()];
-    ev.gerschgorin_mass(1.0, &mut mass);
+    let (mut ev, mass) = tangent_and_mass(&model, &state);
     let (mut definite, mut indefinite) = (0, 0);
     for k in 0..16 {
         let sigma = 1e-1 / 2f64.powi(k);
@@ -347,14 +347,12 @@ fn definiteness_by_cholesky_agrees_with_the_ldlt_inertia_and_its_factor_solves()
 #[test]
 fn a_descent_that_gives_up_on_a_saddle_reports_its_negative_pivots() {
     use wrinkle::solver::descent::{settle, EndGame, MAX_ESCAPES};
-    use wrinkle::solver::{Budget, Counted, Executor, Outcome, Shell};
+    use wrinkle::solver::{Budget, Executor, Outcome};
     let (model, mut state) = part_relaxed_sheet();
-    let mut ev = Counted::new(Shell::new(&model, 1).unwrap(), 1.0).unwrap();
-    ev.tangent(&state);
+    let (mut ev, mut mass) = tangent_and_mass(&model, &state);
     let expected = ev.factorize().unwrap();
     assert!(expected.negative > 0, "the test needs an indefinite tangent");
     let r = ev.r().to_vec();
-    let mut mass = vec![0.0; r.len()];
     let mut exec = Executor::new(&Budget::default(), 1000);
     exec.report.escapes = MAX_ESCAPES;
     let before = state.clone();
