@@ -30,29 +30,57 @@ impl Triad {
         Triad { v1, v2, v3 }
     }
 
-    /// Rotate the triad by the increment (α about v₁, β about v₂), exactly.
+    /// Rotate the triad by the increment (α about v₁, β about v₂), exactly: Rodrigues'
+    /// exp(θ̂) = I + a θ̂ + b θ̂² (`rodrigues`) with θ = α v₁ + β v₂ written in the triad's own
+    /// basis, where θ̂v₃ = β v₁ − α v₂, θ̂²v₃ = −φ² v₃, θ̂v₁ = −β v₃ and θ̂²v₁ = αβ v₂ − β² v₁
+    /// (φ² = α² + β²). So the two images cost a few multiplications, against the 3 × 3 matrix,
+    /// its two products and θ̂² of `rotate_by` (issue 10, item 5: the nodal pass of a DR step
+    /// turns every triad).
     pub fn rotate(&mut self, alpha: f64, beta: f64) {
-        let theta = axpy(scale(alpha, self.v1), beta, self.v2);
-        self.rotate_by(theta);
+        let phi2 = alpha * alpha + beta * beta;
+        let (a, b) = rodrigues(phi2);
+        let Triad { v1, v2, v3 } = *self;
+        let w3: V3 = std::array::from_fn(|i| (1.0 - b * phi2) * v3[i] + a * (beta * v1[i] - alpha * v2[i]));
+        let w1: V3 = std::array::from_fn(|i| (1.0 - b * beta * beta) * v1[i] + b * alpha * beta * v2[i] - a * beta * v3[i]);
+        self.orthonormalize(w1, w3);
+    }
+
+    /// The triad of the rotated v₁ and v₃, Gram–Schmidt against round-off drift over many
+    /// thousands of updates.
+    fn orthonormalize(&mut self, w1: V3, w3: V3) {
+        let v3 = unit(w3);
+        let v1 = unit(axpy(w1, -dot(w1, v3), v3));
+        self.v3 = v3;
+        self.v1 = v1;
+        self.v2 = cross(v3, v1);
     }
 
     /// Rotate the triad by a spatial rotation vector θ (rad), exactly.
     pub fn rotate_by(&mut self, theta: V3) {
         let r = rotation_matrix(theta);
-        let v3 = normalize(crate::vec3::mat_vec(&r, self.v3));
-        // Gram–Schmidt against round-off drift over many thousands of updates.
-        let w1 = crate::vec3::mat_vec(&r, self.v1);
-        let v1 = normalize(axpy(w1, -dot(w1, v3), v3));
-        self.v3 = v3;
-        self.v1 = v1;
-        self.v2 = cross(v3, v1);
+        self.orthonormalize(crate::vec3::mat_vec(&r, self.v1), crate::vec3::mat_vec(&r, self.v3));
     }
+}
+
+/// w/|w|. A rotated unit vector is unit to round-off, |w|² = 1 + e with |e| ~ 1e-16, and there
+/// one Newton step for 1/√s from 1, (3 − s)/2, has the error 3e²/8 (below 4e-19 for the
+/// |e| < 1e-9 it is used at), without the square root and division whose latency the nodal
+/// pass of a DR step otherwise waits on twice per node.
+fn unit(w: V3) -> V3 {
+    let s = dot(w, w);
+    if (s - 1.0).abs() < 1e-9 { scale(0.5 * (3.0 - s), w) } else { normalize(w) }
 }
 
 /// Rodrigues: exp(θ̂) = I + (sin φ/φ) θ̂ + ((1 − cos φ)/φ²) θ̂², φ = |θ|.
 pub fn rotation_matrix(theta: V3) -> M3 {
-    let phi2 = dot(theta, theta);
-    let (a, b) = if phi2 < 2.5e-5 {
+    let (a, b) = rodrigues(dot(theta, theta));
+    identity_plus(a, b, theta)
+}
+
+/// Rodrigues' coefficients a = sin φ/φ and b = (1 − cos φ)/φ² of exp(θ̂) = I + a θ̂ + b θ̂², from
+/// φ² = |θ|².
+fn rodrigues(phi2: f64) -> (f64, f64) {
+    if phi2 < 2.5e-5 {
         // Taylor series: full precision for small increments (the first omitted terms,
         // φ⁶/5040 and φ⁶/40320, are below 4e-18 here) and no sin/cos for a DR step's
         // rotations (issue 10, item 5: the triad update was a tenth of a step at 1 mm).
@@ -62,8 +90,7 @@ pub fn rotation_matrix(theta: V3) -> M3 {
         let phi = phi2.sqrt();
         let (h, c) = (0.5 * phi).sin_cos();
         (2.0 * h * c / phi, 2.0 * h * h / phi2)
-    };
-    identity_plus(a, b, theta)
+    }
 }
 
 /// Left Jacobian of SO(3): δ(exp θ̂) exp(−θ̂) = (J δθ)^ with
@@ -125,6 +152,30 @@ mod tests {
                 for j in 0..3 {
                     assert!((r[i][j] - exact[i][j]).abs() <= 4e-17 + 2e-16 * exact[i][j].abs(), "φ = {phi}: {i}{j}: {} against {}", r[i][j], exact[i][j]);
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn a_triad_turned_in_its_own_basis_is_turned_by_the_exact_rotation() {
+        // A quarter turn about v₁ takes v₃ to −v₂ and v₂ to v₃ (right-hand rule); about v₂,
+        // v₃ to v₁.
+        let t0 = Triad::from_director([0.3, -0.2, 0.9]);
+        let mut t = t0;
+        t.rotate(std::f64::consts::FRAC_PI_2, 0.0);
+        assert!(norm(sub(t.v3, scale(-1.0, t0.v2))) < 1e-15 && norm(sub(t.v2, t0.v3)) < 1e-15 && norm(sub(t.v1, t0.v1)) < 1e-15, "{t:?}");
+        let mut t = t0;
+        t.rotate(0.0, std::f64::consts::FRAC_PI_2);
+        assert!(norm(sub(t.v3, t0.v1)) < 1e-15 && norm(sub(t.v2, t0.v2)) < 1e-15, "{t:?}");
+        // Any increment, on the series' and the sine's side: the images of all three vectors
+        // under Rodrigues' matrix of θ = α v₁ + β v₂.
+        for (alpha, beta) in [(1e-7, -3e-8), (2e-3, 4e-3), (-0.3, 0.7), (2.1, -1.6), (0.0, -3.0)] {
+            let theta = axpy(scale(alpha, t0.v1), beta, t0.v2);
+            let r = rotation_matrix(theta);
+            let mut t = t0;
+            t.rotate(alpha, beta);
+            for (got, v) in [(t.v1, t0.v1), (t.v2, t0.v2), (t.v3, t0.v3)] {
+                assert!(norm(sub(got, mat_vec(&r, v))) < 1e-15, "α = {alpha}, β = {beta}: {got:?} against {:?}", mat_vec(&r, v));
             }
         }
     }
