@@ -76,6 +76,19 @@ impl DofMap {
         }
     }
 
+    /// The equation numbers of a node's DOFs (None where not free). A node whose DOFs are all
+    /// free, as nearly every node of a sheet is, has the equations first[n] + k, read from
+    /// `first` alone: the nodal passes of a step need not read the node's `Dof`s.
+    #[inline]
+    pub fn node_equations(&self, node: usize) -> [Option<usize>; DOFS_PER_NODE] {
+        let e0 = self.first[node];
+        if self.first[node + 1] - e0 == DOFS_PER_NODE {
+            std::array::from_fn(|k| Some(e0 + k))
+        } else {
+            std::array::from_fn(|k| self.equation(node, k))
+        }
+    }
+
     /// The equations of the free DOFs of nodes `nodes` (equations are numbered node by node).
     pub fn equations(&self, nodes: std::ops::Range<usize>) -> std::ops::Range<usize> {
         self.first[nodes.start]..self.first[nodes.end]
@@ -101,5 +114,32 @@ impl DofMap {
     /// Number of nodes.
     pub fn n_nodes(&self) -> usize {
         self.dofs.len()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_nodes_equations_read_from_the_numbering_are_its_dofs_equations() {
+        // Nodes with every DOF free, none, and each mix of fixed and prescribed DOFs, in an
+        // order where a fully free node follows and precedes constrained ones.
+        let f = Dof::Free(0);
+        let kinds = vec![
+            [f; DOFS_PER_NODE],
+            [Dof::Fixed, f, Dof::Prescribed(2.0), f, f],
+            [f; DOFS_PER_NODE],
+            [Dof::Fixed; DOFS_PER_NODE],
+            [f, f, f, f, Dof::Fixed],
+            [f; DOFS_PER_NODE],
+            [Dof::Prescribed(0.0), f, f, f, f],
+        ];
+        let map = DofMap::number(kinds);
+        assert_eq!(map.n_free(), 5 + 3 + 5 + 0 + 4 + 5 + 4);
+        for n in 0..map.n_nodes() {
+            let expected: Vec<_> = (0..DOFS_PER_NODE).map(|k| map.equation(n, k)).collect();
+            assert_eq!(map.node_equations(n).to_vec(), expected, "node {n}");
+        }
     }
 }

@@ -82,16 +82,17 @@ impl State {
             let mut sums = Advance { finite: true, ..Advance::default() };
             for (j, n) in p.nodes.clone().enumerate() {
                 let u = &mut p.displacement[j];
+                let eq = model.dofs.node_equations(n);
                 for k in UX..=UZ {
-                    if let Some(e) = model.dofs.equation(n, k) {
+                    if let Some(e) = eq[k] {
                         let d = step * du[e];
                         u[k] += d;
                         sums.step2 += d * d;
                         sums.displacement2 += u[k] * u[k];
                     }
                 }
-                let a = model.dofs.equation(n, ROT1).map_or(0.0, |e| step * du[e]);
-                let b = model.dofs.equation(n, ROT2).map_or(0.0, |e| step * du[e]);
+                let a = eq[ROT1].map_or(0.0, |e| step * du[e]);
+                let b = eq[ROT2].map_or(0.0, |e| step * du[e]);
                 if a != 0.0 || b != 0.0 {
                     p.triads[j].rotate(a, b);
                 }

@@ -20,9 +20,10 @@ pub fn residual_measure(model: &Model, f_nodal: &[f64], q_nodal: &[f64], r_free:
         let first = model.dofs.equations(nodes.clone()).start;
         let [mut f2, mut r2, mut q2] = [0.0; 3];
         for n in nodes.clone() {
+            let eq = model.dofs.node_equations(n);
             for k in 0..DOFS_PER_NODE {
                 let (f, q) = (f_nodal[n * DOFS_PER_NODE + k], q_nodal[n * DOFS_PER_NODE + k]);
-                match model.dofs.equation(n, k) {
+                match eq[k] {
                     Some(e) => {
                         let res = f - q;
                         r[e - first] = res;

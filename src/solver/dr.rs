@@ -346,7 +346,9 @@ impl DynamicRelaxation {
             }
             let prev_residual = residual;
             residual = Self::residual(ev, state, exec);
-            exec.dr_step(prev_residual, displacement, self.kinetic_energy(), state);
+            // kinetic[1] is ½ vᵀMv of the velocities just used, summed by their update (no
+            // second pass over v and M).
+            exec.dr_step(prev_residual, displacement, self.kinetic[1], state);
         }
     }
 
