@@ -86,7 +86,7 @@ mod tests {
         assert_eq!(covered, (0..10).collect::<Vec<_>>());
         assert_eq!(ranges(0, 4).count(), 0);
         // Values whose sum depends on the order of addition.
-        let x: Vec<f64> = (0..100_000).map(|i| ((i as f64) * 0.37).sin() * 10f64.powi((i % 17) as i32 - 8)).collect();
+        let x: Vec<f64> = (0..100_000).map(|i| ((i as f64) * 0.37).sin() * 10f64.powi(i % 17 - 8)).collect();
         let sum = |threads: usize| -> f64 {
             let w = Workers::new(threads).unwrap();
             let mut pieces: Vec<_> = ranges(x.len(), 1000).map(|r| (r, 0.0)).collect();

@@ -136,7 +136,8 @@ mod tests {
             [Dof::Prescribed(0.0), f, f, f, f],
         ];
         let map = DofMap::number(kinds);
-        assert_eq!(map.n_free(), 5 + 3 + 5 + 0 + 4 + 5 + 4);
+        // Free DOFs per node: 5, 3, 5, 0, 4, 5, 4.
+        assert_eq!(map.n_free(), 26);
         for n in 0..map.n_nodes() {
             let expected: Vec<_> = (0..DOFS_PER_NODE).map(|k| map.equation(n, k)).collect();
             assert_eq!(map.node_equations(n).to_vec(), expected, "node {n}");

@@ -193,9 +193,11 @@ pub fn read(bytes: &[u8]) -> Result<GmshMesh, String> {
     let mut entities: Option<Entities> = None;
     let mut nodes: Vec<V3> = Vec::new();
     let mut node_tags: Vec<u64> = Vec::new();
-    // (entity dim, entity tag, node indices) of every node block and element block.
+    // (entity dim, entity tag, node tags) of every node block; (entity dim, entity tag,
+    // element type, element tags, connectivity) of every element block.
+    type ElementBlock = (i64, i64, i64, Vec<u64>, Vec<Vec<u64>>);
     let mut node_blocks: Vec<(i64, i64, Vec<u64>)> = Vec::new();
-    let mut element_blocks: Vec<(i64, i64, i64, Vec<u64>, Vec<Vec<u64>>)> = Vec::new();
+    let mut element_blocks: Vec<ElementBlock> = Vec::new();
     let mut seen_format = false;
     loop {
         r.skip_space();
@@ -509,7 +511,7 @@ mod tests {
             (SMALL.replace("2 6 1 6", "2 7 1 7").replace("2 9 0 5\n2\n3\n4\n5\n6\n", "2 9 0 6\n2\n3\n4\n5\n6\n8\n").replace("2 1 0\n$EndNodes", "2 1 0\n5 5 0\n$EndNodes"), "belongs to no quadrilateral"),
             (SMALL.replace("2 9 0 5", "2 9 0 999999999999"), "more than the rest of the file"),
             (SMALL.replace("1 0 0\n2 0 0", "1 0 0\nnan 0 0"), "non-finite"),
-            (SMALL.replace("$Elements\n3 4 1 4", "$Elements\n3 4 1 4").replace("2 9 3 2", "2 9 99 2"), "type 99"),
+            (SMALL.replace("2 9 3 2", "2 9 99 2"), "type 99"),
         ];
         for (text, needle) in cases {
             let e = read(text.as_bytes()).expect_err(needle);

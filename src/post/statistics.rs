@@ -55,6 +55,18 @@ pub fn sample(values: impl IntoIterator<Item = f64>) -> Sample {
     Sample { n, mean: Some(mean), std: Some(std), ci95: Some(student_t_975(n - 1) * std / (n as f64).sqrt()) }
 }
 
+/// The median of the finite values (the mean of the middle two for an even count); None for
+/// none.
+pub fn median(values: impl IntoIterator<Item = f64>) -> Option<f64> {
+    let mut v: Vec<f64> = values.into_iter().filter(|x| x.is_finite()).collect();
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    let m = v.len() / 2;
+    Some(if v.len() % 2 == 1 { v[m] } else { 0.5 * (v[m - 1] + v[m]) })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -82,16 +94,11 @@ mod tests {
         assert_eq!(sample([7.0]).ci95, None);
         assert_eq!(sample([]).mean, None);
     }
-}
 
-/// The median of the finite values (the mean of the middle two for an even count); None for
-/// none.
-pub fn median(values: impl IntoIterator<Item = f64>) -> Option<f64> {
-    let mut v: Vec<f64> = values.into_iter().filter(|x| x.is_finite()).collect();
-    if v.is_empty() {
-        return None;
+    #[test]
+    fn the_median_is_the_middle_finite_value() {
+        assert_eq!(median([3.0, f64::NAN, 1.0, 2.0]), Some(2.0));
+        assert_eq!(median([4.0, 1.0, f64::INFINITY, 3.0, 2.0]), Some(2.5));
+        assert_eq!(median([f64::NAN]), None);
     }
-    v.sort_by(f64::total_cmp);
-    let m = v.len() / 2;
-    Some(if v.len() % 2 == 1 { v[m] } else { 0.5 * (v[m - 1] + v[m]) })
 }

@@ -67,6 +67,9 @@ pub struct MeshScene {
     pub forces: Vec<Force>,
 }
 
+/// Per DOF of a node, the value a support holds it at and the index of that support.
+type Held = [Option<(f64, usize)>; 5];
+
 impl MeshScene {
     /// Canonical text of the supports and forces (its hash enters the case id).
     pub fn boundary_text(&self) -> String {
@@ -104,8 +107,8 @@ impl MeshScene {
     /// What holds each DOF of each node at load factor λ: (value, mm or rad, and the support
     /// that set it); None where free. Two supports holding one DOF at different values are an
     /// error naming the node.
-    fn held(&self, lambda: f64) -> Result<Vec<[Option<(f64, usize)>; 5]>, String> {
-        let mut held: Vec<[Option<(f64, usize)>; 5]> = vec![[None; 5]; self.mesh.nodes.len()];
+    fn held(&self, lambda: f64) -> Result<Vec<Held>, String> {
+        let mut held: Vec<Held> = vec![[None; 5]; self.mesh.nodes.len()];
         for (i, s) in self.supports.iter().enumerate() {
             for &node in self.group(&s.group) {
                 for k in 0..5 {

@@ -451,7 +451,7 @@ mod tests {
         assert!((adaptive_coefficient([(u, m, k * v, v)].into_iter()) - 2.0 * (k / m).sqrt()).abs() < 1e-14);
         // Two uncoupled DOFs: the Rayleigh quotient of the displacement, ω² = Σkᵢuᵢ²/Σmᵢuᵢ².
         let terms = [(1.0, 2.0, 8.0 * 0.1, 0.1), (2.0, 1.0, 3.0 * -0.2, -0.2)];
-        let expected = 2.0 * ((8.0 * 1.0 + 3.0 * 4.0) / (2.0 * 1.0 + 1.0 * 4.0) as f64).sqrt();
+        let expected = 2.0 * ((8.0f64 * 1.0 + 3.0 * 4.0) / (2.0 * 1.0 + 1.0 * 4.0)).sqrt();
         assert!((adaptive_coefficient(terms.into_iter()) - expected).abs() < 1e-14);
         // Softening (ΔQ against v) gives no damping rather than an imaginary one.
         assert_eq!(adaptive_coefficient([(1.0, 1.0, -1.0, 1.0)].into_iter()), 0.0);

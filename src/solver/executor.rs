@@ -55,7 +55,7 @@ impl Executor {
     }
 
     fn snapshot(&mut self, state: &State) {
-        if self.snapshot_every > 0 && self.step() % self.snapshot_every == 0 {
+        if self.snapshot_every > 0 && self.step().is_multiple_of(self.snapshot_every) {
             self.report.snapshots.push((self.step(), state.clone()));
         }
     }
@@ -84,7 +84,7 @@ impl Executor {
     /// Count a DR step that led to `state`; record it when it falls on the history stride.
     pub fn dr_step(&mut self, residual: f64, displacement: f64, kinetic_energy: f64, state: &State) {
         self.report.dr_steps += 1;
-        if self.report.dr_steps % self.sample_every == 0 {
+        if self.report.dr_steps.is_multiple_of(self.sample_every) {
             self.report.history.push(HistoryRow { step: self.step(), phase: Phase::Dr, residual, displacement, kinetic_energy });
         }
         self.snapshot(state);

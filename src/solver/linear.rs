@@ -46,7 +46,7 @@ pub struct Inertia {
 impl Inertia {
     /// Sign of det K: +1 or −1 (the parity of the negative pivots).
     pub fn det_sign(&self) -> i8 {
-        if self.negative % 2 == 0 { 1 } else { -1 }
+        if self.negative.is_multiple_of(2) { 1 } else { -1 }
     }
 }
 

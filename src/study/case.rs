@@ -335,7 +335,7 @@ struct Built {
 }
 
 enum Probe {
-    Toggle(crate::scene::toggle::ToggleModel),
+    Toggle(Box<crate::scene::toggle::ToggleModel>),
     Membrane { nx: usize, ny: usize, lx: f64, ly: f64, line: SectionLine },
     /// A mesh file: the section segment and the bounding box (min, max) in x, y.
     Mesh { a: [f64; 2], b: [f64; 2], bounds: ([f64; 2], [f64; 2]) },
@@ -370,7 +370,7 @@ fn build(params: &crate::param::Params, section_at: Option<f64>, mesh_file: Opti
             let t = Toggle::from_params(params).build()?;
             let start = State::reference(&t.model);
             // The toggle model carries 1 N: the load factor is P.
-            Ok((Built { model: t.model.clone(), start, probe: Probe::Toggle(t) }, crate::scene::load(params)))
+            Ok((Built { model: t.model.clone(), start, probe: Probe::Toggle(Box::new(t)) }, crate::scene::load(params)))
         }
         Some(m) => {
             let (model, start) = m.build()?;
@@ -523,7 +523,7 @@ fn sequenced_start(params: &crate::param::Params, halvings: usize, (nx, ny): (us
     let mut previous: Option<(State, (usize, usize))> = None;
     // The coarse solves' states along the way are not written (the ParaView series is the
     // case's own mesh's), so they are not kept.
-    let solver = &crate::solver::SolverSettings { snapshot_stride: 0, ..solver.clone() };
+    let solver = &crate::solver::SolverSettings { snapshot_stride: 0, ..*solver };
     for (cx, cy) in meshes {
         let mut q = params.clone();
         q.set(&crate::scene::NX, Value::UInt(cx as u64));

@@ -113,9 +113,12 @@ fn read_rows(path: &Path) -> Result<BTreeMap<String, Row>, StudyError> {
     Ok(rows)
 }
 
-/// Per-case history: (step, residual, is_nr).
-fn read_histories(path: &Path) -> Result<BTreeMap<String, Vec<(f64, f64, bool)>>, StudyError> {
-    let mut out: BTreeMap<String, Vec<(f64, f64, bool)>> = BTreeMap::new();
+/// A case's history: (step, residual, is_nr) per row.
+type History = Vec<(f64, f64, bool)>;
+
+/// Per-case history.
+fn read_histories(path: &Path) -> Result<BTreeMap<String, History>, StudyError> {
+    let mut out: BTreeMap<String, History> = BTreeMap::new();
     if !path.is_file() {
         return Ok(out);
     }

@@ -38,7 +38,9 @@ fn main() {
             asm
         })
         .collect();
-    let mut rows: Vec<(usize, Vec<f64>, Vec<f64>, Vec<f64>)> = vec![(1, Vec::new(), Vec::new(), Vec::new()), (2, Vec::new(), Vec::new(), Vec::new())];
+    // Per thread count: the DR step, force pass and tangent times of every repeat (ms).
+    type Row = (usize, Vec<f64>, Vec<f64>, Vec<f64>);
+    let mut rows: Vec<Row> = vec![(1, Vec::new(), Vec::new(), Vec::new()), (2, Vec::new(), Vec::new(), Vec::new())];
     let mut k = vec![0.0; asms[0].nnz()];
     let mut q = vec![0.0; model.dofs.n_nodes() * DOFS_PER_NODE];
     for _ in 0..repeats {

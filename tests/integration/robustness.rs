@@ -43,7 +43,7 @@ fn summary_without_wall_time(dir: &Path) -> polars::prelude::DataFrame {
 #[test]
 fn a_study_of_2500_cases_completes_at_one_job_without_overflowing_the_stack() {
     let out = tmp("many");
-    let text = format!("name = \"many\"\nscene = \"toggle\"\n[mesh]\nnx = 1\n[load]\nP = 100.0\n[imperfection]\nantisymmetric = {{ A }}\n[solver]\nmethod = \"kinetic\"\nmax_steps = 20\n[output]\nfields = false\nhistory = false\n")
+    let text = "name = \"many\"\nscene = \"toggle\"\n[mesh]\nnx = 1\n[load]\nP = 100.0\n[imperfection]\nantisymmetric = { A }\n[solver]\nmethod = \"kinetic\"\nmax_steps = 20\n[output]\nfields = false\nhistory = false\n"
         .replace("{ A }", &format!("[{}]", (0..2500).map(|i| format!("{:?}", i as f64 * 1e-4)).collect::<Vec<_>>().join(", ")));
     let s = Study::parse(&text, Path::new("many.toml")).unwrap();
     let st = study::run(&s, &opts(&out, 1)).unwrap();
