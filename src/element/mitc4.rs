@@ -560,6 +560,16 @@ impl Mitc4 {
         (hj * r.energy, n, dm)
     }
 
+    /// Whether the Gauss points carry the membrane. `mitc4_rm` carries it at one point
+    /// (`ReducedMembrane`) and its Gauss points' D_m is zero, so their membrane rows' part of
+    /// the tangent, Bₘᵀ Dₘ Bₘ, and their resultant's geometric part vanish. The tangent skips
+    /// them there: the terms are zero and adding zero leaves every sum as it was (0 + a = a).
+    /// (The force pass keeps its zero terms: skipping them was measured no faster.)
+    #[inline(always)]
+    fn gauss_membrane(&self) -> bool {
+        self.reduced.is_none()
+    }
+
     /// The twist of the current state (`mitc4_notwist` only).
     #[inline(always)]
     fn twist(&self, x: &[V3; 4], d: &[V3; 4]) -> Option<Twist> {
@@ -768,7 +778,8 @@ impl Mitc4 {
             let zero = [[0.0; 3]; 4];
             let mut bm = [[0.0; ELEMENT_DOFS]; 3];
             let mut bb = [[0.0; ELEMENT_DOFS]; 3];
-            {
+            let membrane = self.gauss_membrane();
+            if membrane {
                 let mut x0 = zero;
                 let mut x1 = zero;
                 let mut x2 = zero;
@@ -789,6 +800,8 @@ impl Mitc4 {
                         }
                     }
                 }
+            }
+            {
                 let (mut y0, mut y1, mut y2) = (zero, zero, zero);
                 let (mut z0, mut z1, mut z2) = (zero, zero, zero);
                 for c in 0..4 {
@@ -813,10 +826,14 @@ impl Mitc4 {
             let mut dbb = [[0.0; ELEMENT_DOFS]; 3];
             let mut dbs = [[0.0; ELEMENT_DOFS]; 2];
             for j in 0..ELEMENT_DOFS {
-                let v = sym3_mul(&dm, [bm[0][j], bm[1][j], bm[2][j]]);
+                if membrane {
+                    let v = sym3_mul(&dm, [bm[0][j], bm[1][j], bm[2][j]]);
+                    for r in 0..3 {
+                        dbm[r][j] = v[r];
+                    }
+                }
                 let u = sym3_mul(&gp.db, [bb[0][j], bb[1][j], bb[2][j]]);
                 for r in 0..3 {
-                    dbm[r][j] = v[r];
                     dbb[r][j] = u[r];
                 }
                 dbs[0][j] = gp.ds[0] * bs[0][j] + gp.ds[2] * bs[1][j];
@@ -827,10 +844,17 @@ impl Mitc4 {
                 let (bb0, bb1, bb2) = (bb[0][i], bb[1][i], bb[2][i]);
                 let (bs0, bs1) = (bs[0][i], bs[1][i]);
                 let row = &mut k[i];
-                for j in i..ELEMENT_DOFS {
-                    row[j] += bm0 * dbm[0][j] + bm1 * dbm[1][j] + bm2 * dbm[2][j]
-                        + bb0 * dbb[0][j] + bb1 * dbb[1][j] + bb2 * dbb[2][j]
-                        + bs0 * dbs[0][j] + bs1 * dbs[1][j];
+                if membrane {
+                    for j in i..ELEMENT_DOFS {
+                        row[j] += bm0 * dbm[0][j] + bm1 * dbm[1][j] + bm2 * dbm[2][j]
+                            + bb0 * dbb[0][j] + bb1 * dbb[1][j] + bb2 * dbb[2][j]
+                            + bs0 * dbs[0][j] + bs1 * dbs[1][j];
+                    }
+                } else {
+                    // The same sum without the zero membrane terms (`gauss_membrane`).
+                    for j in i..ELEMENT_DOFS {
+                        row[j] += bb0 * dbb[0][j] + bb1 * dbb[1][j] + bb2 * dbb[2][j] + bs0 * dbs[0][j] + bs1 * dbs[1][j];
+                    }
                 }
             }
             // Geometric part: stress resultants times the constant second derivatives.
@@ -839,7 +863,9 @@ impl Mitc4 {
                     let rr = sh.dr[a] * sh.dr[b];
                     let ss = sh.ds[a] * sh.ds[b];
                     let rs = sh.dr[a] * sh.ds[b] + sh.ds[a] * sh.dr[b];
-                    s_xx[a][b] += n[0] * rr + n[1] * ss + n[2] * rs;
+                    if membrane {
+                        s_xx[a][b] += n[0] * rr + n[1] * ss + n[2] * rs;
+                    }
                     s_xd[a][b] += m[0] * rr + m[1] * ss + m[2] * rs;
                 }
             }

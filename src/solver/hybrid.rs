@@ -49,6 +49,7 @@ pub fn tightened(tol: Tolerances, alpha: f64, beta: f64) -> Tolerances {
 /// stepping as `settings.step` says, to the final tolerances `r_tol`, `u_tol`; `max_iterations`
 /// caps each Newton phase. The outcome, the final inertia (when it converged through Newton)
 /// and every switch go into the executor's report.
+#[allow(clippy::too_many_arguments)]
 pub fn solve<P: Problem, R: Relaxation>(ev: &mut Counted<P>, relaxation: &mut R, settings: &HybridSettings, final_tol: Tolerances, max_iterations: usize, gate_interval: usize, state: &mut State, exec: &mut Executor) {
     let mut tol = Tolerances { r_tol: settings.r_tol_initial, u_tol: settings.u_tol_initial };
     let mut gate_open = false;
