@@ -778,6 +778,7 @@ impl Mitc4 {
             let zero = [[0.0; 3]; 4];
             let mut bm = [[0.0; ELEMENT_DOFS]; 3];
             let mut bb = [[0.0; ELEMENT_DOFS]; 3];
+            // Membrane rows only where the Gauss points carry the membrane (`gauss_membrane`).
             let membrane = self.gauss_membrane();
             if membrane {
                 let mut x0 = zero;
@@ -801,6 +802,7 @@ impl Mitc4 {
                     }
                 }
             }
+            // Bending rows.
             {
                 let (mut y0, mut y1, mut y2) = (zero, zero, zero);
                 let (mut z0, mut z1, mut z2) = (zero, zero, zero);
