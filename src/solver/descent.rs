@@ -211,16 +211,19 @@ pub fn lowest_mode<P: Problem>(ev: &mut Counted<P>, mass: &[f64], sigma0: f64, h
     // positive ones gives a decrease of Π below its round-off), at most
     // MAX_INVERSE_ITERATIONS solves.
     let mut rayleigh = f64::INFINITY;
+    // One buffer for M x, then K x, reused by every iteration.
+    let mut product = vec![0.0; n];
     for k in 0..MAX_INVERSE_ITERATIONS {
-        let mx: Vec<f64> = x.iter().zip(mass).map(|(x, m)| x * m).collect();
-        x = ev.solve_with(&mx).to_vec();
+        product.iter_mut().zip(&x).zip(mass).for_each(|((p, x), m)| *p = x * m);
+        x.copy_from_slice(ev.solve_with(&product));
         let norm = mass_norm(mass, &x);
         if !(norm > 0.0 && norm.is_finite()) {
             return None;
         }
         x.iter_mut().for_each(|x| *x /= norm);
         if k + 1 >= INVERSE_ITERATIONS {
-            let q = dot(&x, &ev.tangent_times(&x));
+            ev.tangent_times_into(&x, &mut product);
+            let q = dot(&x, &product);
             if q < 0.0 && (q - rayleigh).abs() <= 1e-3 * q.abs() {
                 break;
             }

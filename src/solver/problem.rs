@@ -268,9 +268,16 @@ impl<P: Problem> Counted<P> {
 
     /// y = K x with the last assembled tangent (its upper triangle holds both halves).
     pub fn tangent_times(&self, x: &[f64]) -> Vec<f64> {
+        let mut y = vec![0.0; x.len()];
+        self.tangent_times_into(x, &mut y);
+        y
+    }
+
+    /// `tangent_times` into a caller's buffer (for loops that take many products).
+    pub fn tangent_times_into(&self, x: &[f64], y: &mut [f64]) {
         let (asm, k) = (self.problem.pattern(), &self.k);
         let (cp, ri) = (asm.col_ptr(), asm.row_idx());
-        let mut y = vec![0.0; x.len()];
+        y.fill(0.0);
         for c in 0..asm.n() {
             for p in cp[c]..cp[c + 1] {
                 let row = ri[p];
@@ -280,7 +287,6 @@ impl<P: Problem> Counted<P> {
                 }
             }
         }
-        y
     }
 
     /// Δu = K⁻¹ r with the last factorization (r is kept).
