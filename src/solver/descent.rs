@@ -5,8 +5,9 @@
 
 use super::executor::Executor;
 use super::linear::Inertia;
+use super::newton::PhaseEnd;
 use super::problem::{Counted, Evaluation, Problem};
-use super::report::Outcome;
+use super::report::{Outcome, SwitchReason};
 use crate::model::state::State;
 
 /// Indefinite shifts in a row before a method gives up (Δτ has then shrunk by 4⁶⁰).
@@ -83,20 +84,17 @@ const MAX_INVERSE_ITERATIONS: usize = 300;
 
 /// The start of an iteration of a method that assembles the tangent at every step (PTC, the
 /// trust region): the wall clock, then K, r, R and W at the state, R and W into the report.
-/// None, with the outcome set, when the clock has run out or the evaluation is not finite.
-pub fn tangent_iteration<P: Problem>(ev: &mut Counted<P>, state: &State, exec: &mut Executor) -> Option<Evaluation> {
-    if let Err(stop) = exec.check_clock() {
-        exec.report.outcome = stop.into();
-        return None;
-    }
+/// Err when the clock has run out (`PhaseEnd::Stopped`) or the evaluation is not finite
+/// (`PhaseEnd::Left(Diverged)`); `PhaseEnd::outcome` is then the solve's outcome.
+pub fn tangent_iteration<P: Problem>(ev: &mut Counted<P>, state: &State, exec: &mut Executor) -> Result<Evaluation, PhaseEnd> {
+    exec.check_clock().map_err(PhaseEnd::Stopped)?;
     let a = ev.tangent(state);
     exec.report.residual = a.residual;
     exec.report.strain_energy = a.energy;
     if !a.is_finite() {
-        exec.report.outcome = Outcome::Diverged;
-        return None;
+        return Err(PhaseEnd::Left(SwitchReason::Diverged));
     }
-    Some(a)
+    Ok(a)
 }
 
 /// The first length t of a step along a direction z (‖z‖_M = 1) of negative curvature

@@ -43,7 +43,10 @@ pub fn solve<P: Problem>(ev: &mut Counted<P>, r_tol: f64, mass_safety: f64, max_
     // ‖r‖ before the last accepted step (switched evolution relaxation).
     let mut ser_old: Option<f64> = None;
     loop {
-        let Some(a) = tangent_iteration(ev, state, exec) else { return };
+        let a = match tangent_iteration(ev, state, exec) {
+            Ok(a) => a,
+            Err(halt) => return exec.report.outcome = halt.outcome(),
+        };
         if let Some(old) = ser_old.take() {
             let new = norm(ev.r());
             if new > 0.0 && new.is_finite() {

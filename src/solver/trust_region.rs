@@ -19,8 +19,10 @@
 
 use super::descent::{self, curvature_length, definite, dot, lowest_mode, mass_norm, tangent_iteration, trial};
 use super::executor::Executor;
+use super::linear::Inertia;
+use super::newton::PhaseEnd;
 use super::problem::{Counted, Problem};
-use super::report::Outcome;
+use super::report::{Outcome, SwitchReason};
 use crate::model::state::State;
 
 /// ‖p‖_M within these multiples of Δ solves the subproblem.
@@ -33,7 +35,8 @@ const ETA: f64 = 0.01;
 const MAX_SUBPROBLEM: usize = 8;
 /// Rejected steps in a row before the solve gives up.
 const MAX_REJECTIONS: usize = 40;
-/// The first shift σ (PTC's first Δτ = 1); the first step's length becomes the first Δ.
+/// The first shift σ of method `trust_region` (PTC's first Δτ = 1); the first step's length
+/// becomes the first Δ.
 const INITIAL_SHIFT: f64 = 1.0;
 /// A shift below this is taken as 0 (Newton's step is tried).
 const NEWTON_SHIFT: f64 = 1e-12;
@@ -49,29 +52,65 @@ struct Step {
 /// steps are counted as Newton iterations, bounded by `max_steps`.
 pub fn solve<P: Problem>(ev: &mut Counted<P>, r_tol: f64, mass_safety: f64, max_steps: usize, state: &mut State, exec: &mut Executor) {
     state.apply_prescribed(ev.model(), ev.load_factor());
+    let rules = PhaseRules { r_tol, max_iterations: max_steps, reject_unstable: false, initial_shift: INITIAL_SHIFT, mass_safety };
+    let end = phase(ev, state, &rules, exec);
+    if let PhaseEnd::Converged(inertia) = end {
+        exec.report.final_inertia = Some(inertia);
+    }
+    exec.report.outcome = match end {
+        // The whole solve is one phase: its cap is the step budget.
+        PhaseEnd::Left(SwitchReason::IterationCap) => Outcome::StepBudget,
+        end => end.outcome(),
+    };
+}
+
+/// The rules of one trust-region phase.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PhaseRules {
+    /// Converged when R ≤ r_tol at a stable state.
+    pub r_tol: f64,
+    /// Leave after this many accepted steps.
+    pub max_iterations: usize,
+    /// At a saddle no step leaves, leave (`Left(UnstableEquilibrium)`, the hybrid's
+    /// `UnstablePolicy::Reject`) instead of converging there.
+    pub reject_unstable: bool,
+    /// The shift σ of the first subproblem, whose step's length becomes the first radius:
+    /// `INITIAL_SHIFT` from a start far from equilibrium (method `trust_region`), 0 (Newton's
+    /// step where K is positive definite) after DR has met the hybrid's tolerances.
+    pub initial_shift: f64,
+    /// Safety factor of the fictitious mass M, the trust region's norm (`MassSettings::safety`).
+    pub mass_safety: f64,
+}
+
+/// Trust-region Newton iterations from `state` (prescribed DOFs already applied) until R ≤
+/// r_tol at a stable state (`Converged`, the inertia of K there), `max_iterations` accepted
+/// steps (`Left(IterationCap)`), or no step lowers Π. At a saddle that no step leaves it is
+/// `Converged` with K's inertia, or `Left(UnstableEquilibrium)` with `reject_unstable`;
+/// elsewhere `Left(Diverged)`. Method `trust_region` is one such phase; the hybrid's
+/// `NewtonPhase::TrustRegion` runs one per Newton phase, each starting without a radius.
+pub fn phase<P: Problem>(ev: &mut Counted<P>, state: &mut State, rules: &PhaseRules, exec: &mut Executor) -> PhaseEnd {
+    let PhaseRules { r_tol, max_iterations, reject_unstable, mass_safety, .. } = *rules;
     let mut mass = vec![0.0; ev.r().len()];
     let mut radius: Option<f64> = None;
-    let mut sigma = INITIAL_SHIFT;
+    let mut sigma = rules.initial_shift;
+    let mut iterations = 0;
+    // The end at a saddle no step leaves (K's inertia `i`).
+    let at_saddle = |i: Inertia| if reject_unstable { PhaseEnd::Left(SwitchReason::UnstableEquilibrium) } else { PhaseEnd::Converged(i) };
     loop {
-        let Some(a) = tangent_iteration(ev, state, exec) else { return };
+        let a = match tangent_iteration(ev, state, exec) {
+            Ok(a) => a,
+            Err(end) => return end,
+        };
         let mut saddle = None;
         if a.residual <= r_tol {
             match ev.factorize() {
-                Ok(i) if i.negative == 0 => {
-                    exec.report.final_inertia = Some(i);
-                    exec.report.outcome = Outcome::Converged;
-                    return;
-                }
+                Ok(i) if i.negative == 0 => return PhaseEnd::Converged(i),
                 Ok(i) => saddle = Some(i),
-                Err(_) => {
-                    exec.report.outcome = Outcome::Diverged;
-                    return;
-                }
+                Err(_) => return PhaseEnd::Left(SwitchReason::Diverged),
             }
         }
-        if exec.report.nr_iterations >= max_steps {
-            exec.report.outcome = Outcome::StepBudget;
-            return;
+        if iterations >= max_iterations {
+            return PhaseEnd::Left(SwitchReason::IterationCap);
         }
         ev.gerschgorin_mass(mass_safety, &mut mass);
         let r = ev.r().to_vec();
@@ -81,11 +120,7 @@ pub fn solve<P: Problem>(ev: &mut Counted<P>, r_tol: f64, mass_safety: f64, max_
         let mode = match saddle {
             Some(i) => match lowest_mode(ev, &mass, sigma.max(NEWTON_SHIFT.sqrt()), None) {
                 Some((_, z)) => Some(z),
-                None => {
-                    exec.report.final_inertia = Some(i);
-                    exec.report.outcome = Outcome::Converged;
-                    return;
-                }
+                None => return at_saddle(i),
             },
             None => None,
         };
@@ -95,14 +130,10 @@ pub fn solve<P: Problem>(ev: &mut Counted<P>, r_tol: f64, mass_safety: f64, max_
                 None => subproblem(ev, &mass, &r, &mut radius, &mut sigma),
             };
             let Some(step) = step else {
-                match saddle {
-                    Some(i) => {
-                        exec.report.final_inertia = Some(i);
-                        exec.report.outcome = Outcome::Converged;
-                    }
-                    None => exec.report.outcome = Outcome::Diverged,
-                }
-                return;
+                return match saddle {
+                    Some(i) => at_saddle(i),
+                    None => PhaseEnd::Left(SwitchReason::Diverged),
+                };
             };
             let tr = trial(ev, state, &step.p, 1.0);
             let actual = tr.potential - potential0;
@@ -127,19 +158,17 @@ pub fn solve<P: Problem>(ev: &mut Counted<P>, r_tol: f64, mass_safety: f64, max_
                         sigma = if next < NEWTON_SHIFT { 0.0 } else { next.min(4.0 * sigma) };
                     }
                 }
+                iterations += 1;
                 exec.nr_iteration(tr.residual, u, state);
                 break;
             }
             rejections += 1;
             if rejections >= MAX_REJECTIONS {
                 // No step lowers Π: at a saddle with R ≤ r_tol, report it; else give up.
-                if let Some(i) = saddle {
-                    exec.report.final_inertia = Some(i);
-                    exec.report.outcome = Outcome::Converged;
-                } else {
-                    exec.report.outcome = Outcome::Diverged;
-                }
-                return;
+                return match saddle {
+                    Some(i) => at_saddle(i),
+                    None => PhaseEnd::Left(SwitchReason::Diverged),
+                };
             }
         }
     }
