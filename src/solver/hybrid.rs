@@ -8,7 +8,11 @@
 //! 5. Repeat. Every switch is recorded.
 //!
 //! Composed, not copied: the DR phases are any [`Relaxation`] (kinetic DR in the paper), the
-//! Newton phases are `newton::phase`, the one Newton loop of the crate, with the hybrid's rules.
+//! Newton phases are `newton::phase`, the one Newton loop of the crate, with the hybrid's rules,
+//! or (`NewtonPhase::TrustRegion`, issue 10, item 4) `trust_region::phase`, the iteration of
+//! method `trust_region`. Its steps lower Π and leave saddles along negative curvature, so step
+//! 4's det K rule, which guards Newton against heading for an unstable branch, does not apply:
+//! it goes back to DR on the iteration cap, a failure, or a saddle no step leaves.
 //!
 //! Extension (`NewtonStep::EnergyLineSearch`, off by default): each Newton step backtracks on
 //! the total potential (`newton::backtrack`); no step lowering it sends it back
@@ -30,12 +34,13 @@
 //! is repeated every `mass.rebuild_interval` DR steps while the tolerances hold. Cases whose
 //! Newton phases never fail this way (the sheared sheet) are unchanged.
 
-use super::dr::{DrExit, Relaxation, Tolerances};
+use super::dr::{DrExit, MassSettings, Relaxation, Tolerances};
 use super::executor::Executor;
 use super::newton::{phase, PhaseEnd, PhaseRules};
 use super::problem::{Counted, Problem};
 use super::report::{Outcome, Phase, SwitchReason};
-use super::settings::{HybridSettings, NewtonStart, UnstablePolicy};
+use super::settings::{HybridSettings, NewtonPhase, NewtonStart, UnstablePolicy};
+use super::trust_region;
 use crate::model::state::State;
 
 pub use super::newton::switching_rule;
@@ -46,14 +51,16 @@ pub fn tightened(tol: Tolerances, alpha: f64, beta: f64) -> Tolerances {
 }
 
 /// Run the hybrid from `state`: any relaxation `relaxation` for the DR phases, Newton phases
-/// stepping as `settings.step` says, to the final tolerances `r_tol`, `u_tol`; `max_iterations`
-/// caps each Newton phase. The outcome, the final inertia (when it converged through Newton)
-/// and every switch go into the executor's report.
+/// as `settings.newton` and `settings.step` say, to the final tolerances `r_tol`, `u_tol`;
+/// `max_iterations` caps each Newton phase. The stability gate is checked every
+/// `mass.rebuild_interval` DR steps; the trust region's norm is M with `mass.safety`. The
+/// outcome, the final inertia (when it converged through Newton) and every switch go into the
+/// executor's report.
 #[allow(clippy::too_many_arguments)]
-pub fn solve<P: Problem, R: Relaxation>(ev: &mut Counted<P>, relaxation: &mut R, settings: &HybridSettings, final_tol: Tolerances, max_iterations: usize, gate_interval: usize, state: &mut State, exec: &mut Executor) {
+pub fn solve<P: Problem, R: Relaxation>(ev: &mut Counted<P>, relaxation: &mut R, settings: &HybridSettings, final_tol: Tolerances, max_iterations: usize, mass: &MassSettings, state: &mut State, exec: &mut Executor) {
     let mut tol = Tolerances { r_tol: settings.r_tol_initial, u_tol: settings.u_tol_initial };
     let mut gate_open = false;
-    let gate_interval = gate_interval.max(1);
+    let gate_interval = mass.rebuild_interval.max(1);
     loop {
         match relaxation.relax(ev, state, tol, usize::MAX, exec) {
             DrExit::Met => {}
@@ -84,14 +91,19 @@ pub fn solve<P: Problem, R: Relaxation>(ev: &mut Counted<P>, relaxation: &mut R,
         exec.switch(Phase::Nr, SwitchReason::TolerancesMet, tol.r_tol, tol.u_tol);
         let start = state.clone();
         let start_velocity = relaxation.velocity().to_vec();
-        let rules = PhaseRules {
-            r_tol: final_tol.r_tol,
-            max_iterations,
-            leave_on_sign_change: true,
-            reject_unstable: settings.unstable == UnstablePolicy::Reject && tol.r_tol > final_tol.r_tol,
-            step: settings.step,
+        let reject_unstable = settings.unstable == UnstablePolicy::Reject && tol.r_tol > final_tol.r_tol;
+        let end = match settings.newton {
+            NewtonPhase::Newton => {
+                let rules = PhaseRules { r_tol: final_tol.r_tol, max_iterations, leave_on_sign_change: true, reject_unstable, step: settings.step };
+                phase(ev, state, &rules, exec)
+            }
+            NewtonPhase::TrustRegion => {
+                // From a state that met DR's tolerances: Newton's step first (σ = 0), the
+                // ratio test then sizes the region.
+                let rules = trust_region::PhaseRules { r_tol: final_tol.r_tol, max_iterations, reject_unstable, initial_shift: 0.0, mass_safety: mass.safety };
+                trust_region::phase(ev, state, &rules, exec)
+            }
         };
-        let end = phase(ev, state, &rules, exec);
         let reason = match end {
             PhaseEnd::Converged(inertia) => {
                 exec.report.final_inertia = Some(inertia);
@@ -103,8 +115,15 @@ pub fn solve<P: Problem, R: Relaxation>(ev: &mut Counted<P>, relaxation: &mut R,
         if settings.start == NewtonStart::StabilityGate && matches!(reason, SwitchReason::UnstableEquilibrium | SwitchReason::DetSignChange) {
             gate_open = true;
         }
-        *state = start;
-        relaxation.set_velocity(&start_velocity);
+        match settings.newton {
+            NewtonPhase::Newton => {
+                *state = start;
+                relaxation.set_velocity(&start_velocity);
+            }
+            // Every step the trust region took lowered Π: DR goes on from its last state, at
+            // rest (the velocities belonged to the configuration it left).
+            NewtonPhase::TrustRegion => relaxation.set_velocity(&vec![0.0; start_velocity.len()]),
+        }
         tol = tightened(tol, settings.alpha, settings.beta);
         exec.switch(Phase::Dr, reason, tol.r_tol, tol.u_tol);
     }

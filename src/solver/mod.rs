@@ -26,7 +26,7 @@ pub use linear::{FactorError, Inertia, SparseLdlt};
 pub use newton::{Newton, NewtonReport, NewtonSettings};
 pub use problem::{Counted, Counts, Evaluation, Problem, Shell};
 pub use report::{HistoryRow, Outcome, Phase, SolveReport, Switch, SwitchReason};
-pub use settings::{Budget, HybridSettings, Method, NewtonStart, NewtonStep, PtcController, SolverSettings, UnstablePolicy};
+pub use settings::{Budget, HybridSettings, Method, NewtonPhase, NewtonStart, NewtonStep, PtcController, SolverSettings, UnstablePolicy};
 
 use crate::model::state::State;
 use crate::model::Model;
@@ -60,7 +60,7 @@ pub fn solve(model: &Model, settings: &SolverSettings, state: &mut State, load_f
     match settings.method {
         Method::Hybrid => {
             let mut dr = DynamicRelaxation::new(model, settings.hybrid.relaxation, settings.mass);
-            hybrid::solve(&mut ev, &mut dr, &settings.hybrid, final_tol, settings.budget.max_iterations, settings.mass.rebuild_interval, state, &mut exec);
+            hybrid::solve(&mut ev, &mut dr, &settings.hybrid, final_tol, settings.budget.max_iterations, &settings.mass, state, &mut exec);
         }
         Method::Kinetic => relax(&mut ev, &mut DynamicRelaxation::new(model, Damping::Kinetic, settings.mass), final_tol, state, &mut exec),
         Method::Adaptive => relax(&mut ev, &mut DynamicRelaxation::new(model, Damping::Adaptive, settings.mass), final_tol, state, &mut exec),

@@ -74,6 +74,37 @@ pub enum NewtonStep {
     EnergyLineSearch,
 }
 
+/// The iteration of the hybrid's Newton phases (issue 10, item 4: any relaxation pairs with
+/// any Newton variant).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum NewtonPhase {
+    /// Newton–Raphson, K Δu = r, stepping as `HybridSettings::step` says; back to DR on a
+    /// det K sign change (paper eq 11) or the iteration cap (the paper's).
+    Newton,
+    /// The trust-region Newton of method `trust_region` (`trust_region::phase`): every step
+    /// lowers Π (ratio test) and steps along negative curvature where K is indefinite, so the
+    /// det K sign rule has nothing to guard against; back to DR on the iteration cap, a failure
+    /// or (`UnstablePolicy::Reject`) a saddle that no step leaves.
+    TrustRegion,
+}
+
+impl NewtonPhase {
+    /// Every variant, in declaration order.
+    pub const ALL: [NewtonPhase; 2] = [NewtonPhase::Newton, NewtonPhase::TrustRegion];
+    /// Study names, indexed like `ALL` (the choices of `NEWTON_PHASE`).
+    const NAMES: &'static [&'static str] = &["newton", "trust_region"];
+
+    /// The study name.
+    pub fn name(self) -> &'static str {
+        Self::NAMES[self as usize]
+    }
+
+    /// The variant of a study name.
+    pub fn from_name(name: &str) -> Option<NewtonPhase> {
+        Self::ALL.into_iter().find(|c| c.name() == name)
+    }
+}
+
 /// What the hybrid does when Newton converges to an equilibrium with negative pivots.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum UnstablePolicy {
@@ -108,7 +139,9 @@ pub struct HybridSettings {
     pub beta: f64,
     /// Damping of the DR phases (kinetic in the paper).
     pub relaxation: Damping,
-    /// How the Newton phases step.
+    /// The Newton phases' iteration.
+    pub newton: NewtonPhase,
+    /// How the Newton phases step (`NewtonPhase::Newton`).
     pub step: NewtonStep,
     /// Newton converging to a saddle.
     pub unstable: UnstablePolicy,
@@ -124,6 +157,7 @@ impl Default for HybridSettings {
             alpha: 0.1,
             beta: 0.1,
             relaxation: Damping::Kinetic,
+            newton: NewtonPhase::Newton,
             step: NewtonStep::Full,
             unstable: UnstablePolicy::Reject,
             start: NewtonStart::StabilityGate,
@@ -233,7 +267,7 @@ impl SolverSettings {
             method,
             r_tol: p.f64(&R_TOL),
             u_tol: p.f64(&U_TOL),
-            hybrid: HybridSettings { r_tol_initial: p.f64(&R_TOL_INITIAL), u_tol_initial: p.f64(&U_TOL_INITIAL), alpha: p.f64(&ALPHA), beta: p.f64(&BETA), step, relaxation: Damping::from_name(p.text(&RELAXATION)).unwrap_or(Damping::Kinetic), ..d.hybrid },
+            hybrid: HybridSettings { r_tol_initial: p.f64(&R_TOL_INITIAL), u_tol_initial: p.f64(&U_TOL_INITIAL), alpha: p.f64(&ALPHA), beta: p.f64(&BETA), step, relaxation: Damping::from_name(p.text(&RELAXATION)).unwrap_or(Damping::Kinetic), newton: NewtonPhase::from_name(p.text(&NEWTON_PHASE)).unwrap_or(NewtonPhase::Newton), ..d.hybrid },
             budget: Budget { max_steps: p.usize(&MAX_STEPS), max_iterations: p.usize(&NR_MAX_ITER), max_wall_s: p.f64(&MAX_WALL_S) },
             history_stride: p.usize(&HISTORY_STRIDE),
             snapshot_stride: p.usize(&VTU_STRIDE),
@@ -358,13 +392,26 @@ pub static LINE_SEARCH: ParamDef = ParamDef {
     doc: "hybrid: backtrack every Newton step on the total potential (an extension; off as in the paper)",
     in_id: InId::IfNotDefault,
     default: |_| Value::Bool(false),
-    relevant: |p| p.text(&METHOD).parse::<Method>().is_ok_and(Method::has_newton_phases),
+    relevant: |p| p.text(&METHOD).parse::<Method>().is_ok_and(Method::has_newton_phases) && p.text(&NEWTON_PHASE) == NewtonPhase::Newton.name(),
     label: Some("line search"),
     ..METHOD
 };
 
-/// The hybrid's DR phases (issue 10, item 4: the hybrid composed of any relaxation and either
-/// Newton step; kinetic as in the paper).
+/// The iteration of the hybrid's Newton phases (issue 10, item 4).
+pub static NEWTON_PHASE: ParamDef = ParamDef {
+    key: "newton_phase",
+    column: Some("newton_phase"),
+    kind: Kind::Choice(NewtonPhase::NAMES),
+    doc: "hybrid: the iteration of its Newton phases, newton (K du = r, the paper's; back to DR on a det K sign change or nr_max_iter) or trust_region (method trust_region's steps, which lower the potential and leave saddles; back to DR after nr_max_iter)",
+    in_id: InId::IfNotDefault,
+    default: |_| Value::Text(NewtonPhase::Newton.name()),
+    relevant: |p| p.text(&METHOD).parse::<Method>().is_ok_and(Method::has_newton_phases),
+    label: Some("newton"),
+    ..METHOD
+};
+
+/// The hybrid's DR phases (issue 10, item 4: the hybrid composed of any relaxation and any
+/// Newton phase, `NEWTON_PHASE`; kinetic as in the paper).
 pub static RELAXATION: ParamDef = ParamDef {
     key: "relaxation",
     column: Some("relaxation"),
@@ -454,7 +501,7 @@ pub static VTU_STRIDE: ParamDef = ParamDef {
 };
 
 /// The `[solver]` parameters, in registry order (and `[output] vtu_stride`).
-pub static PARAMS: &[&ParamDef] = &[&METHOD, &ALPHA, &BETA, &R_TOL_INITIAL, &U_TOL_INITIAL, &R_TOL, &U_TOL, &NR_MAX_ITER, &MAX_STEPS, &LINE_SEARCH, &MAX_WALL_S, &HISTORY_STRIDE, &VTU_STRIDE, &RELAXATION, &PTC_CONTROLLER, &GRID_SEQUENCE];
+pub static PARAMS: &[&ParamDef] = &[&METHOD, &ALPHA, &BETA, &R_TOL_INITIAL, &U_TOL_INITIAL, &R_TOL, &U_TOL, &NR_MAX_ITER, &MAX_STEPS, &NEWTON_PHASE, &LINE_SEARCH, &MAX_WALL_S, &HISTORY_STRIDE, &VTU_STRIDE, &RELAXATION, &PTC_CONTROLLER, &GRID_SEQUENCE];
 
 #[cfg(test)]
 mod tests {

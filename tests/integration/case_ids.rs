@@ -9,7 +9,8 @@
 //! In 0.7.0 `race-methods-shear` gained the methods `lbfgs` and `trust_region` and `quickstart`
 //! the method `lbfgs` (their earlier ids are kept), and `race-methods-tension`, `race-methods-toggle` and the `ensemble-mesh-*`
 //! studies were added (issues 9, 10). In 0.8.0 `race-ptc-controllers` was added (issue 10), in
-//! 0.9.0 `ensemble-mesh-tension-fine` and `race-grid-sequence` (issues 9, 10).
+//! 0.9.0 `ensemble-mesh-tension-fine` and `race-grid-sequence` (issues 9, 10), in 0.10.0
+//! `race-hybrid-newton` and `race-hybrid-newton-toggle` (issue 10).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

@@ -2,7 +2,7 @@
 
 use wrinkle::model::state::State;
 use wrinkle::scene::toggle::Toggle;
-use wrinkle::solver::{solve, Budget, HybridSettings, Method, Outcome, PtcController, SolverSettings};
+use wrinkle::solver::{solve, Budget, HybridSettings, Method, NewtonPhase, Outcome, PtcController, SolverSettings};
 use wrinkle::verify::hinged_roof;
 
 #[test]
@@ -34,13 +34,15 @@ fn dr_and_the_hybrid_reach_the_stable_far_branch_of_the_hinged_roof() {
     // PTC (with each of its step controllers), L-BFGS and the trust region descend the
     // potential (positive definite shifted steps, a line search or a ratio test on Π), so from
     // the reference they too must end on the stable far branch.
-    let methods = [Method::Hybrid, Method::Kinetic, Method::Adaptive, Method::Ptc, Method::Fire, Method::Lbfgs, Method::TrustRegion].map(|m| (m, PtcController::Ratio));
-    for (m, ptc_controller) in methods.into_iter().chain([(Method::Ptc, PtcController::Doubling), (Method::Ptc, PtcController::Ser)]) {
-        let st = SolverSettings { method: m, ptc_controller, hybrid: HybridSettings { r_tol_initial: 1e-5, u_tol_initial: 1e-5, ..HybridSettings::default() }, ..Default::default() };
+    // So must the hybrid with the trust region's iteration in its Newton phases.
+    let methods = [Method::Hybrid, Method::Kinetic, Method::Adaptive, Method::Ptc, Method::Fire, Method::Lbfgs, Method::TrustRegion].map(|m| (m, PtcController::Ratio, NewtonPhase::Newton));
+    let variants = [(Method::Ptc, PtcController::Doubling, NewtonPhase::Newton), (Method::Ptc, PtcController::Ser, NewtonPhase::Newton), (Method::Hybrid, PtcController::Ratio, NewtonPhase::TrustRegion)];
+    for (m, ptc_controller, newton) in methods.into_iter().chain(variants) {
+        let st = SolverSettings { method: m, ptc_controller, hybrid: HybridSettings { r_tol_initial: 1e-5, u_tol_initial: 1e-5, newton, ..HybridSettings::default() }, ..Default::default() };
         let mut s = State::reference(&model);
         let r = solve(&model, &st, &mut s, lf).unwrap();
         let w = hinged_roof::centre_deflection(&s, centre);
-        let m = format!("{m} ({ptc_controller:?})");
+        let m = format!("{m} ({ptc_controller:?}, {newton:?})");
         eprintln!("{m}: -W_C = {w:.3} (reference {reference}), {} DR steps, {} NR iterations", r.dr_steps, r.nr_iterations);
         assert!(r.converged(), "{m}: {}", r.outcome);
         assert_eq!(r.final_inertia.map(|i| i.negative), Some(0), "{m}: stable");

@@ -71,6 +71,9 @@ fn bad_input_is_refused_naming_the_key_and_the_line() {
         ("[output]\nvtu_stride = 10\n", "vtu_stride without vtu", &["test.toml:4", "output.vtu_stride", "vtu = true"]),
         ("[solver]\nrelaxation = \"viscous\"\n", "an unknown relaxation", &["test.toml:4", "solver.relaxation", "kinetic"]),
         ("[solver]\nmethod = \"ptc\"\nrelaxation = \"fire\"\n", "a relaxation without the hybrid", &["test.toml:5", "solver.relaxation", "no case"]),
+        ("[solver]\nnewton_phase = \"levenberg\"\n", "an unknown Newton phase", &["test.toml:4", "solver.newton_phase", "trust_region"]),
+        ("[solver]\nmethod = \"lbfgs\"\nnewton_phase = \"trust_region\"\n", "a Newton phase without the hybrid", &["test.toml:5", "solver.newton_phase", "no case"]),
+        ("[solver]\nmethod = \"hybrid\"\nnewton_phase = \"trust_region\"\nline_search = true\n", "a line search in trust-region phases", &["test.toml:6", "solver.line_search", "no case"]),
         ("[load]\npath = [1.0, \"two\"]\n", "a path with a word", &["test.toml:4", "load.path", "a number as a level"]),
         ("[load]\npath = 3.0\n", "a path that is no list", &["test.toml:4", "load.path", "a list of numbers"]),
         ("[load]\npath = [1.0, nan]\n", "a non-finite level", &["test.toml:4", "load.path", "level 2"]),
@@ -188,6 +191,28 @@ fn the_line_search_key_adds_hybrid_cases_only_and_keeps_the_old_ids() {
     assert_eq!(searched.len(), 2);
     assert!(searched.iter().all(|c| c.solver.method == wrinkle::solver::Method::Hybrid && c.method_label() == "hybrid + line search"));
     assert!(searched.iter().all(|c| a.iter().all(|d| d.id != c.id)), "a line-search case has an id of its own");
+}
+
+/// The Newton phase is an extension key like the line search: grids without it keep their
+/// ids, it multiplies the hybrid's cases only, and a line search applies to Newton's phases
+/// only (the trust region sizes its steps by the ratio test).
+#[test]
+fn the_newton_phase_key_adds_hybrid_cases_only_and_keeps_the_old_ids() {
+    use wrinkle::solver::NewtonPhase;
+    let small = parse(SMALL).unwrap();
+    let with = parse(&SMALL.replace("history_stride = 100", "history_stride = 100\nnewton_phase = [\"newton\", \"trust_region\"]\nline_search = [false, true]")).unwrap();
+    let a = small.cases();
+    let b = with.cases();
+    // 2 loads × (hybrid, hybrid + line search, hybrid + trust region, kinetic).
+    assert_eq!(b.len(), 8);
+    for c in &a {
+        assert!(b.iter().any(|d| d.id == c.id && d.solver.hybrid.newton == NewtonPhase::Newton && d.solver.hybrid.step == NewtonStep::Full), "{} lost its id", c.id);
+    }
+    let trust: Vec<_> = b.iter().filter(|c| c.solver.hybrid.newton == NewtonPhase::TrustRegion).collect();
+    assert_eq!(trust.len(), 2);
+    assert!(trust.iter().all(|c| c.solver.method == wrinkle::solver::Method::Hybrid && c.method_label() == "hybrid + newton trust_region"));
+    assert!(trust.iter().all(|c| c.solver.hybrid.step == NewtonStep::Full), "no line search in the trust region's phases");
+    assert!(trust.iter().all(|c| a.iter().all(|d| d.id != c.id)), "a trust-region case has an id of its own");
 }
 
 #[test]

@@ -5,10 +5,17 @@
 
 use wrinkle::model::state::State;
 use wrinkle::scene::toggle::Toggle;
-use wrinkle::solver::{solve, HybridSettings, Method, Outcome, PtcController, SolverSettings};
+use wrinkle::solver::{solve, HybridSettings, Method, NewtonPhase, Outcome, PtcController, SolverSettings};
 
 fn settings(method: Method) -> SolverSettings {
     SolverSettings { method, hybrid: HybridSettings { r_tol_initial: 1e-5, u_tol_initial: 1e-5, ..HybridSettings::default() }, ..Default::default() }
+}
+
+/// The hybrid with the trust region's iteration in its Newton phases.
+fn hybrid_trust_region() -> SolverSettings {
+    let mut s = settings(Method::Hybrid);
+    s.hybrid.newton = NewtonPhase::TrustRegion;
+    s
 }
 
 #[test]
@@ -21,8 +28,9 @@ fn before_and_after_the_snap_all_dr_methods_agree_on_a_stable_equilibrium() {
         s.hybrid.relaxation = d;
         (format!("hybrid + {d:?}"), s)
     };
-    // L-BFGS and the trust region descend Π to a stable state, so they must agree with DR too.
-    let runs = [("hybrid".to_string(), settings(Method::Hybrid)), ("kinetic".into(), settings(Method::Kinetic)), ("adaptive".into(), settings(Method::Adaptive)), with(Damping::Adaptive), with(Damping::Fire), ("lbfgs".into(), settings(Method::Lbfgs)), ("trust_region".into(), settings(Method::TrustRegion))];
+    // L-BFGS and the trust region descend Π to a stable state, so they must agree with DR too,
+    // and so must the hybrid with trust-region Newton phases (`[solver] newton_phase`).
+    let runs = [("hybrid".to_string(), settings(Method::Hybrid)), ("kinetic".into(), settings(Method::Kinetic)), ("adaptive".into(), settings(Method::Adaptive)), with(Damping::Adaptive), with(Damping::Fire), ("lbfgs".into(), settings(Method::Lbfgs)), ("trust_region".into(), settings(Method::TrustRegion)), ("hybrid + trust_region".into(), hybrid_trust_region())];
     for p in [300.0, 800.0] {
         let mut w = Vec::new();
         for (m, st) in &runs {
@@ -170,4 +178,31 @@ fn the_descent_methods_leave_the_perfect_toggles_symmetric_saddle_for_a_stable_s
         let settles = m.starts_with("lbfgs") || m.starts_with("ptc");
         assert_eq!(q.escapes >= 1, settles, "{m}: {} escapes", q.escapes);
     }
+}
+
+#[test]
+fn the_hybrids_trust_region_phases_leave_the_saddle_its_newton_phases_stop_on_at_600_n() {
+    // From rest at 600 N (past the antisymmetric bifurcation) DR meets the hybrid's first
+    // tolerance near the symmetric equilibrium, a saddle: the paper's Newton phases converge
+    // onto it and, once the tolerances are the final ones, the hybrid accepts it (one negative
+    // pivot). The trust region's iteration steps along the negative curvature there instead, so
+    // the hybrid with it must end on a stable state (no negative pivot) of lower Π = W − PᵀU:
+    // the far branch, past the rise of 19.6 mm.
+    use wrinkle::assembly::external_work;
+    let t = Toggle::default().build().unwrap();
+    let load = 600.0;
+    let end = |st: &SolverSettings| {
+        let mut s = State::reference(&t.model);
+        let r = solve(&t.model, st, &mut s, load).unwrap();
+        let potential = r.strain_energy - external_work(&t.model, &s, load);
+        eprintln!("{}: {} apex {:.4} mm, Π {potential:.6}, {:?}, {} DR steps, {} NR iterations, {} switches", st.method, r.outcome, t.apex_deflection(&s), r.final_inertia, r.dr_steps, r.nr_iterations, r.switches.len());
+        assert!(r.converged() && r.residual <= 1e-10, "{}: {} at R = {}", st.method, r.outcome, r.residual);
+        (r.final_inertia.map(|i| i.negative), t.apex_deflection(&s), potential)
+    };
+    let (paper_negative, paper_apex, paper_potential) = end(&settings(Method::Hybrid));
+    assert_eq!(paper_negative, Some(1), "the paper's hybrid stops on the symmetric saddle (apex {paper_apex} mm)");
+    let (negative, apex, potential) = end(&hybrid_trust_region());
+    assert_eq!(negative, Some(0), "trust-region phases: stable end state");
+    assert!(apex > 19.6, "trust-region phases: the far branch, apex {apex} mm");
+    assert!(potential < paper_potential - 1e-6 * paper_potential.abs(), "Π fell: {potential} against the saddle's {paper_potential}");
 }
