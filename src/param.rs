@@ -8,6 +8,38 @@
 
 use crate::scene::SceneKind;
 
+/// The study-file spellings of an enum's variants, each written once beside its variant:
+/// `ALL` (the variants, in the order given, which is the declaration order), `NAMES` (their
+/// spellings, indexed like `ALL`: the choices of a `Kind::Choice` parameter), `name` and
+/// `from_name`. One definition for every closed choice (scenes, elements, methods, …), with no
+/// parallel lists to keep in step.
+macro_rules! spellings {
+    ($ty:ident { $($variant:ident => $name:literal),+ $(,)? }) => {
+        impl $ty {
+            /// Every variant, in declaration order.
+            pub const ALL: [$ty; 0 $(+ { let _ = stringify!($variant); 1 })+] = [$($ty::$variant),+];
+            /// The study-file spellings, indexed like `ALL`.
+            pub const NAMES: &'static [&'static str] = &[$($name),+];
+
+            /// The study-file spelling (also the name in outputs).
+            pub fn name(self) -> &'static str {
+                match self {
+                    $($ty::$variant => $name),+
+                }
+            }
+
+            /// The variant spelled `name` in study files.
+            pub fn from_name(name: &str) -> Option<$ty> {
+                match name {
+                    $($name => Some($ty::$variant),)+
+                    _ => None,
+                }
+            }
+        }
+    };
+}
+pub(crate) use spellings;
+
 /// The type of a parameter's values.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Kind {

@@ -36,17 +36,11 @@ pub enum Formulation {
 /// Default η of the tension-field law, `[element] slack_stiffness`.
 pub const DEFAULT_SLACK_STIFFNESS: f64 = 1e-3;
 
+crate::param::spellings!(Formulation { Mitc4 => "mitc4", Mitc4NoTwist => "mitc4_notwist", Mitc4Rm => "mitc4_rm", MembraneTf => "membrane_tf" });
+
 impl Formulation {
-    /// Every formulation; `name` is its study-file spelling.
-    pub const ALL: [Formulation; 4] = [Formulation::Mitc4, Formulation::Mitc4NoTwist, Formulation::Mitc4Rm, Formulation::MembraneTf];
     /// The shell formulations (bending and shear), which the shell benchmarks verify.
     pub const SHELLS: [Formulation; 3] = [Formulation::Mitc4, Formulation::Mitc4NoTwist, Formulation::Mitc4Rm];
-    const NAMES: &'static [&'static str] = &["mitc4", "mitc4_notwist", "mitc4_rm", "membrane_tf"];
-
-    /// Name in study files and outputs.
-    pub fn name(self) -> &'static str {
-        Self::NAMES[self as usize]
-    }
 
     /// The tension-field membrane: in-plane, translations only.
     pub fn is_tension_field(self) -> bool {
@@ -70,7 +64,7 @@ impl Formulation {
 
     /// The formulation of a case.
     pub fn from_params(p: &Params) -> Formulation {
-        Formulation::ALL.into_iter().find(|f| f.name() == p.text(&KIND)).unwrap_or_default()
+        Formulation::from_name(p.text(&KIND)).unwrap_or_default()
     }
 }
 

@@ -17,16 +17,7 @@ pub enum ImperfectionMode {
     Displacement,
 }
 
-impl ImperfectionMode {
-    /// Every mode; `name` of each is its study-file spelling.
-    pub const ALL: [ImperfectionMode; 2] = [ImperfectionMode::Geometry, ImperfectionMode::Displacement];
-    const NAMES: &'static [&'static str] = &["geometry", "displacement"];
-
-    /// Name in study files.
-    pub fn name(self) -> &'static str {
-        Self::NAMES[self as usize]
-    }
-}
+crate::param::spellings!(ImperfectionMode { Geometry => "geometry", Displacement => "displacement" });
 
 fn amplitude_check(v: &Value, scene: SceneKind) -> Result<(), String> {
     checks::finite_non_negative(v, scene)?;
@@ -105,7 +96,7 @@ impl Default for Imperfection {
 impl Imperfection {
     /// The imperfection of a case.
     pub fn from_params(p: &Params) -> Imperfection {
-        let mode = ImperfectionMode::ALL.into_iter().find(|m| m.name() == p.text(&MODE)).unwrap_or(ImperfectionMode::Geometry);
+        let mode = ImperfectionMode::from_name(p.text(&MODE)).unwrap_or(ImperfectionMode::Geometry);
         Imperfection { amplitude: p.f64(&AMPLITUDE), seed: p.u64(&SEED), mode }
     }
 

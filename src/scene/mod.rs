@@ -24,20 +24,9 @@ pub enum SceneKind {
     Mesh,
 }
 
+crate::param::spellings!(SceneKind { Toggle => "toggle", Shear => "shear", Tension => "tension", Mesh => "mesh" });
+
 impl SceneKind {
-    /// Every scene.
-    pub const ALL: [SceneKind; 4] = [SceneKind::Toggle, SceneKind::Shear, SceneKind::Tension, SceneKind::Mesh];
-
-    /// Name in study files and outputs.
-    pub fn name(self) -> &'static str {
-        match self {
-            SceneKind::Toggle => "toggle",
-            SceneKind::Shear => "shear",
-            SceneKind::Tension => "tension",
-            SceneKind::Mesh => "mesh",
-        }
-    }
-
     /// The membrane of a built-in membrane scene with the paper's values (None for the toggle
     /// and a mesh file).
     pub fn membrane(self) -> Option<Membrane> {
@@ -72,7 +61,7 @@ impl SceneKind {
 impl std::str::FromStr for SceneKind {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        SceneKind::ALL.into_iter().find(|k| k.name() == s).ok_or_else(|| format!("unknown scene '{s}' (expected toggle, shear, tension or mesh)"))
+        SceneKind::from_name(s).ok_or_else(|| format!("unknown scene '{s}' (expected toggle, shear, tension or mesh)"))
     }
 }
 

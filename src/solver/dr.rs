@@ -32,22 +32,8 @@ pub enum Damping {
     Fire,
 }
 
-impl Damping {
-    /// Every damping, in declaration order.
-    pub const ALL: [Damping; 3] = [Damping::Kinetic, Damping::Adaptive, Damping::Fire];
-    /// Study names, indexed like `ALL` (the choices of `[solver] relaxation`).
-    pub const NAMES: &'static [&'static str] = &["kinetic", "adaptive", "fire"];
-
-    /// The study name.
-    pub fn name(self) -> &'static str {
-        Self::NAMES[self as usize]
-    }
-
-    /// The damping of a study name.
-    pub fn from_name(name: &str) -> Option<Damping> {
-        Self::ALL.into_iter().find(|d| d.name() == name)
-    }
-}
+// The choices of `[solver] relaxation`.
+crate::param::spellings!(Damping { Kinetic => "kinetic", Adaptive => "adaptive", Fire => "fire" });
 
 /// FIRE 2.0 parameters (Guénolé et al. 2020, Table 1): Δt grows by `INC` after `DELAY`
 /// steps of positive power and halves on a restart, α starts at `ALPHA0` and shrinks by

@@ -30,16 +30,9 @@ pub enum Method {
     TrustRegion,
 }
 
+crate::param::spellings!(Method { Hybrid => "hybrid", Kinetic => "kinetic", Adaptive => "adaptive", Newton => "newton", Ptc => "ptc", Fire => "fire", Lbfgs => "lbfgs", TrustRegion => "trust_region" });
+
 impl Method {
-    /// All methods, in a stable order.
-    pub const ALL: [Method; 8] = [Method::Hybrid, Method::Kinetic, Method::Adaptive, Method::Newton, Method::Ptc, Method::Fire, Method::Lbfgs, Method::TrustRegion];
-    const NAMES: &'static [&'static str] = &["hybrid", "kinetic", "adaptive", "newton", "ptc", "fire", "lbfgs", "trust_region"];
-
-    /// The method's name in study files and outputs.
-    pub fn name(self) -> &'static str {
-        Self::NAMES[self as usize]
-    }
-
     /// True for the methods with Newton phases that a Newton-step policy applies to.
     pub fn has_newton_phases(self) -> bool {
         self == Method::Hybrid
@@ -60,7 +53,7 @@ pub struct UnknownMethod(pub String);
 impl std::str::FromStr for Method {
     type Err = UnknownMethod;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Method::ALL.iter().copied().find(|m| m.name() == s).ok_or_else(|| UnknownMethod(s.to_string()))
+        Method::from_name(s).ok_or_else(|| UnknownMethod(s.to_string()))
     }
 }
 
@@ -88,22 +81,8 @@ pub enum NewtonPhase {
     TrustRegion,
 }
 
-impl NewtonPhase {
-    /// Every variant, in declaration order.
-    pub const ALL: [NewtonPhase; 2] = [NewtonPhase::Newton, NewtonPhase::TrustRegion];
-    /// Study names, indexed like `ALL` (the choices of `NEWTON_PHASE`).
-    const NAMES: &'static [&'static str] = &["newton", "trust_region"];
-
-    /// The study name.
-    pub fn name(self) -> &'static str {
-        Self::NAMES[self as usize]
-    }
-
-    /// The variant of a study name.
-    pub fn from_name(name: &str) -> Option<NewtonPhase> {
-        Self::ALL.into_iter().find(|c| c.name() == name)
-    }
-}
+// The choices of `NEWTON_PHASE`.
+crate::param::spellings!(NewtonPhase { Newton => "newton", TrustRegion => "trust_region" });
 
 /// What the hybrid does when Newton converges to an equilibrium with negative pivots.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -222,22 +201,8 @@ pub enum PtcController {
     Ser,
 }
 
-impl PtcController {
-    /// Every controller, in declaration order.
-    pub const ALL: [PtcController; 3] = [PtcController::Ratio, PtcController::Doubling, PtcController::Ser];
-    /// Study names, indexed like `ALL` (the choices of `PTC_CONTROLLER`).
-    const NAMES: &'static [&'static str] = &["ratio", "doubling", "ser"];
-
-    /// The study name.
-    pub fn name(self) -> &'static str {
-        Self::NAMES[self as usize]
-    }
-
-    /// The controller of a study name.
-    pub fn from_name(name: &str) -> Option<PtcController> {
-        Self::ALL.into_iter().find(|c| c.name() == name)
-    }
-}
+// The choices of `PTC_CONTROLLER`.
+crate::param::spellings!(PtcController { Ratio => "ratio", Doubling => "doubling", Ser => "ser" });
 
 impl Default for SolverSettings {
     fn default() -> Self {
@@ -508,17 +473,31 @@ mod tests {
     use super::*;
 
     #[test]
-    fn every_relaxation_name_gives_the_damping_of_that_name() {
-        // The study names and the dampings are two lists kept side by side: each name must
-        // select the damping it names (Debug name, lower case), and "kinetic" is the default.
-        assert_eq!(Damping::ALL.len(), Damping::NAMES.len());
+    fn every_solver_choice_a_study_spells_selects_that_variant() {
+        // What a study spells must reach the settings: every spelling of `relaxation`,
+        // `newton_phase` and `ptc_controller` selects its own variant through `from_params`
+        // (a key read into the wrong field, or not read, fails), the defaults are the paper's
+        // kinetic DR and Newton and the ratio controller, and each spelling names one variant.
         let mut p = Params::defaults(SceneKind::Shear);
         p.set(&METHOD, Value::Text(Method::Hybrid.name()));
-        assert_eq!(SolverSettings::from_params(&p).hybrid.relaxation, Damping::Kinetic);
-        for name in Damping::NAMES {
-            p.set(&RELAXATION, Value::Text(name));
-            let damping = SolverSettings::from_params(&p).hybrid.relaxation;
-            assert_eq!(format!("{damping:?}").to_lowercase(), *name);
+        let d = SolverSettings::from_params(&p);
+        assert_eq!((d.hybrid.relaxation, d.hybrid.newton, d.ptc_controller), (Damping::Kinetic, NewtonPhase::Newton, PtcController::Ratio));
+        for v in Damping::ALL {
+            p.set(&RELAXATION, Value::Text(v.name()));
+            assert_eq!(SolverSettings::from_params(&p).hybrid.relaxation, v);
         }
+        for v in NewtonPhase::ALL {
+            p.set(&NEWTON_PHASE, Value::Text(v.name()));
+            assert_eq!(SolverSettings::from_params(&p).hybrid.newton, v);
+        }
+        p.set(&METHOD, Value::Text(Method::Ptc.name()));
+        for v in PtcController::ALL {
+            p.set(&PTC_CONTROLLER, Value::Text(v.name()));
+            assert_eq!(SolverSettings::from_params(&p).ptc_controller, v);
+        }
+        for (i, m) in Method::ALL.into_iter().enumerate() {
+            assert_eq!((Method::NAMES[i], Method::from_name(m.name())), (m.name(), Some(m)));
+        }
+        assert_eq!(NewtonPhase::from_name("levenberg"), None);
     }
 }
