@@ -89,8 +89,9 @@ pub fn solve<P: Problem, R: Relaxation>(ev: &mut Counted<P>, relaxation: &mut R,
             }
         }
         exec.switch(Phase::Nr, SwitchReason::TolerancesMet, tol.r_tol, tol.u_tol);
-        let start = state.clone();
-        let start_velocity = relaxation.velocity().to_vec();
+        // Where DR resumes after a Newton phase that fails (paper step 4); a trust-region
+        // phase's own last state instead (below).
+        let restart = (settings.newton == NewtonPhase::Newton).then(|| (state.clone(), relaxation.velocity().to_vec()));
         let reject_unstable = settings.unstable == UnstablePolicy::Reject && tol.r_tol > final_tol.r_tol;
         let end = match settings.newton {
             NewtonPhase::Newton => {
@@ -115,14 +116,14 @@ pub fn solve<P: Problem, R: Relaxation>(ev: &mut Counted<P>, relaxation: &mut R,
         if settings.start == NewtonStart::StabilityGate && matches!(reason, SwitchReason::UnstableEquilibrium | SwitchReason::DetSignChange) {
             gate_open = true;
         }
-        match settings.newton {
-            NewtonPhase::Newton => {
+        match restart {
+            Some((start, velocity)) => {
                 *state = start;
-                relaxation.set_velocity(&start_velocity);
+                relaxation.set_velocity(&velocity);
             }
             // Every step the trust region took lowered Π: DR goes on from its last state, at
             // rest (the velocities belonged to the configuration it left).
-            NewtonPhase::TrustRegion => relaxation.set_velocity(&vec![0.0; start_velocity.len()]),
+            None => relaxation.set_velocity(&vec![0.0; relaxation.velocity().len()]),
         }
         tol = tightened(tol, settings.alpha, settings.beta);
         exec.switch(Phase::Dr, reason, tol.r_tol, tol.u_tol);
