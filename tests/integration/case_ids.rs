@@ -10,7 +10,8 @@
 //! the method `lbfgs` (their earlier ids are kept), and `race-methods-tension`, `race-methods-toggle` and the `ensemble-mesh-*`
 //! studies were added (issues 9, 10). In 0.8.0 `race-ptc-controllers` was added (issue 10), in
 //! 0.9.0 `ensemble-mesh-tension-fine` and `race-grid-sequence` (issues 9, 10), in 0.10.0
-//! `race-hybrid-newton` and `race-hybrid-newton-toggle` (issue 10).
+//! `race-hybrid-newton` and `race-hybrid-newton-toggle`, and `race-methods-tension` gained
+//! `ptc`, `fire` and `trust_region` (issue 10; its earlier ids are kept).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
