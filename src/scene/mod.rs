@@ -61,7 +61,7 @@ impl SceneKind {
 impl std::str::FromStr for SceneKind {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        SceneKind::from_name(s).ok_or_else(|| format!("unknown scene '{s}' (expected toggle, shear, tension or mesh)"))
+        SceneKind::from_name(s).ok_or_else(|| format!("unknown scene '{s}' (expected one of: {})", SceneKind::NAMES.join(", ")))
     }
 }
 

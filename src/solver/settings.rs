@@ -47,7 +47,7 @@ impl std::fmt::Display for Method {
 
 /// An unknown method name.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("unknown method '{0}' (expected one of: hybrid, kinetic, adaptive, newton, ptc, fire, lbfgs, trust_region)")]
+#[error("unknown method '{name}' (expected one of: {known})", name = .0, known = Method::NAMES.join(", "))]
 pub struct UnknownMethod(pub String);
 
 impl std::str::FromStr for Method {
@@ -357,7 +357,8 @@ pub static LINE_SEARCH: ParamDef = ParamDef {
     doc: "hybrid: backtrack every Newton step on the total potential (an extension; off as in the paper)",
     in_id: InId::IfNotDefault,
     default: |_| Value::Bool(false),
-    relevant: |p| p.text(&METHOD).parse::<Method>().is_ok_and(Method::has_newton_phases) && p.text(&NEWTON_PHASE) == NewtonPhase::Newton.name(),
+    // Newton's phases only: where the Newton phase is relevant and is Newton's.
+    relevant: |p| (NEWTON_PHASE.relevant)(p) && p.text(&NEWTON_PHASE) == NewtonPhase::Newton.name(),
     label: Some("line search"),
     ..METHOD
 };
@@ -499,5 +500,7 @@ mod tests {
             assert_eq!((Method::NAMES[i], Method::from_name(m.name())), (m.name(), Some(m)));
         }
         assert_eq!(NewtonPhase::from_name("levenberg"), None);
+        let unknown = "magic".parse::<Method>().unwrap_err().to_string();
+        assert!(Method::NAMES.iter().all(|n| unknown.contains(n)), "{unknown}");
     }
 }

@@ -5,7 +5,7 @@
 use polars::prelude::*;
 use std::path::{Path, PathBuf};
 use wrinkle::solver::NewtonStep;
-use wrinkle::study::{self, RunOptions, Shard, Study, StudyError};
+use wrinkle::study::{self, Case, RunOptions, Shard, Study, StudyError};
 
 const SMALL: &str = r#"
 name = "small"
@@ -174,23 +174,29 @@ fn case_ids_are_stable_when_the_grid_grows() {
     assert_eq!(ids.len(), 12, "ids are unique");
 }
 
+/// An extension key's grid (`keys` added to SMALL's `[solver]`), checked against SMALL's: `total`
+/// cases; every SMALL id kept, on a case `is_old` accepts; and the cases `is_new` selects, two
+/// (one per load), hybrid only, labelled `label`, each with an id of its own. Returns those.
+fn extension_cases(keys: &str, total: usize, is_old: impl Fn(&Case) -> bool, is_new: impl Fn(&Case) -> bool, label: &str) -> Vec<Case> {
+    let a = parse(SMALL).unwrap().cases();
+    let b = parse(&SMALL.replace("history_stride = 100", &format!("history_stride = 100\n{keys}"))).unwrap().cases();
+    assert_eq!(b.len(), total);
+    for c in &a {
+        assert!(b.iter().any(|d| d.id == c.id && is_old(d)), "{} lost its id", c.id);
+    }
+    let new: Vec<Case> = b.into_iter().filter(|c| is_new(c)).collect();
+    assert_eq!(new.len(), 2);
+    assert!(new.iter().all(|c| c.solver.method == wrinkle::solver::Method::Hybrid && c.method_label() == label));
+    assert!(new.iter().all(|c| a.iter().all(|d| d.id != c.id)), "a {label} case has an id of its own");
+    new
+}
+
 /// The line search is an extension key: grids without it keep their ids, and it multiplies
 /// the hybrid's cases only (a DR method has no Newton phase to search in).
 #[test]
 fn the_line_search_key_adds_hybrid_cases_only_and_keeps_the_old_ids() {
-    let small = parse(SMALL).unwrap();
-    let with = parse(&SMALL.replace("history_stride = 100", "history_stride = 100\nline_search = [false, true]")).unwrap();
-    let a = small.cases();
-    let b = with.cases();
     // 2 loads × (hybrid, hybrid + line search, kinetic).
-    assert_eq!(b.len(), 6);
-    for c in &a {
-        assert!(b.iter().any(|d| d.id == c.id && d.solver.hybrid.step == NewtonStep::Full), "{} lost its id", c.id);
-    }
-    let searched: Vec<_> = b.iter().filter(|c| c.solver.hybrid.step == NewtonStep::EnergyLineSearch).collect();
-    assert_eq!(searched.len(), 2);
-    assert!(searched.iter().all(|c| c.solver.method == wrinkle::solver::Method::Hybrid && c.method_label() == "hybrid + line search"));
-    assert!(searched.iter().all(|c| a.iter().all(|d| d.id != c.id)), "a line-search case has an id of its own");
+    extension_cases("line_search = [false, true]", 6, |d| d.solver.hybrid.step == NewtonStep::Full, |c| c.solver.hybrid.step == NewtonStep::EnergyLineSearch, "hybrid + line search");
 }
 
 /// The Newton phase is an extension key like the line search: grids without it keep their
@@ -199,20 +205,11 @@ fn the_line_search_key_adds_hybrid_cases_only_and_keeps_the_old_ids() {
 #[test]
 fn the_newton_phase_key_adds_hybrid_cases_only_and_keeps_the_old_ids() {
     use wrinkle::solver::NewtonPhase;
-    let small = parse(SMALL).unwrap();
-    let with = parse(&SMALL.replace("history_stride = 100", "history_stride = 100\nnewton_phase = [\"newton\", \"trust_region\"]\nline_search = [false, true]")).unwrap();
-    let a = small.cases();
-    let b = with.cases();
     // 2 loads × (hybrid, hybrid + line search, hybrid + trust region, kinetic).
-    assert_eq!(b.len(), 8);
-    for c in &a {
-        assert!(b.iter().any(|d| d.id == c.id && d.solver.hybrid.newton == NewtonPhase::Newton && d.solver.hybrid.step == NewtonStep::Full), "{} lost its id", c.id);
-    }
-    let trust: Vec<_> = b.iter().filter(|c| c.solver.hybrid.newton == NewtonPhase::TrustRegion).collect();
-    assert_eq!(trust.len(), 2);
-    assert!(trust.iter().all(|c| c.solver.method == wrinkle::solver::Method::Hybrid && c.method_label() == "hybrid + newton trust_region"));
+    let keys = "newton_phase = [\"newton\", \"trust_region\"]\nline_search = [false, true]";
+    let is_old = |d: &Case| d.solver.hybrid.newton == NewtonPhase::Newton && d.solver.hybrid.step == NewtonStep::Full;
+    let trust = extension_cases(keys, 8, is_old, |c| c.solver.hybrid.newton == NewtonPhase::TrustRegion, "hybrid + newton trust_region");
     assert!(trust.iter().all(|c| c.solver.hybrid.step == NewtonStep::Full), "no line search in the trust region's phases");
-    assert!(trust.iter().all(|c| a.iter().all(|d| d.id != c.id)), "a trust-region case has an id of its own");
 }
 
 #[test]
