@@ -116,6 +116,10 @@ pub enum InId {
     /// Only when it differs from its default: extensions added after studies were run, so
     /// that the ids of cases that do not use them stay what they were.
     IfNotDefault,
+    /// Only in the cases where it means something (`ParamDef::relevant`): a constant of one
+    /// choice, e.g. the correlation length of the field imperfection, which every field case
+    /// carries in its id and no other case does.
+    IfRelevant,
     /// Only when it differs from the given value: a parameter whose default changed (per
     /// scene) after studies were run, named by the value every case had before. Cases that
     /// name that value keep their ids; cases that take the new default get new ones.
@@ -357,6 +361,7 @@ impl Params {
                     InId::Always => true,
                     InId::IfApplies => (d.applies)(self.scene),
                     InId::IfNotDefault => *v != d.default_in(self.scene),
+                    InId::IfRelevant => (d.relevant)(self),
                     InId::Unless(before) => *v != before,
                     InId::Never => false,
                 };

@@ -1,10 +1,13 @@
-//! Pseudo-bifurcation imperfection (paper §II.B; design.md §2.2): every node whose u_z is free
-//! gets an out-of-plane offset drawn uniformly from [−A, A], A = amplitude × thickness, from a
-//! seeded ChaCha8 stream in node order — the same seed gives the same imperfection on every
-//! machine.
+//! Pseudo-bifurcation imperfection (paper §II.B; design.md §2.2), A = amplitude × thickness:
+//! - `kind = "nodal"` (the paper's): every node whose u_z is free gets an out-of-plane offset
+//!   drawn uniformly from [−A, A] from a seeded ChaCha8 stream in node order — the same seed
+//!   gives the same imperfection on every machine, and another one on every mesh;
+//! - `kind = "field"`: a smooth random surface of correlation length ℓ whose largest value is
+//!   A, a function of (x, y) for the seed (`random_field`): the same surface on every mesh.
 
 use super::SceneKind;
 use crate::param::{checks, InId, Kind, ParamDef, Params, Scope, Value};
+use crate::vec3::V3;
 use rand_chacha::rand_core::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -18,6 +21,20 @@ pub enum ImperfectionMode {
 }
 
 crate::param::spellings!(ImperfectionMode { Geometry => "geometry", Displacement => "displacement" });
+
+/// What the offsets are.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ImperfectionKind {
+    /// One uniform draw per free node, in node order (the paper's).
+    Nodal,
+    /// A smooth random surface of (x, y), the same on every mesh (`random_field`).
+    Field,
+}
+
+crate::param::spellings!(ImperfectionKind { Nodal => "nodal", Field => "field" });
+
+/// Default correlation length ℓ of the field imperfection, mm.
+pub const DEFAULT_CORRELATION_LENGTH: f64 = 40.0;
 
 fn amplitude_check(v: &Value, scene: SceneKind) -> Result<(), String> {
     checks::finite_non_negative(v, scene)?;
@@ -34,7 +51,7 @@ pub static AMPLITUDE: ParamDef = ParamDef {
     column: Some("amplitude"),
     kind: Kind::Float,
     unit: "x thickness",
-    doc: "offsets uniform in [-A, A], A = amplitude x thickness, per free node (membranes; toggle: 0)",
+    doc: "largest offset A = amplitude x thickness (nodal: uniform in [-A, A] per free node; field: the surface's largest value) (membranes; toggle: 0)",
     in_id: InId::Always,
     scope: Scope::Case,
     axis: None,
@@ -73,8 +90,39 @@ pub static MODE: ParamDef = ParamDef {
     ..AMPLITUDE
 };
 
+fn is_field(p: &Params) -> bool {
+    !crate::element::is_tension_field(p) && p.text(&KIND) == ImperfectionKind::Field.name()
+}
+
+/// Nodal draw or smooth field.
+pub static KIND: ParamDef = ParamDef {
+    key: "kind",
+    column: Some("imperfection_kind"),
+    kind: Kind::Choice(ImperfectionKind::NAMES),
+    unit: "",
+    doc: "nodal (one uniform draw per free node, the paper's) or field (a smooth random surface of x and y with correlation length correlation_length, the same on every mesh)",
+    in_id: InId::IfNotDefault,
+    default: |_| Value::Text(ImperfectionKind::Nodal.name()),
+    check: checks::any,
+    ..AMPLITUDE
+};
+
+/// Correlation length ℓ of the field imperfection, mm.
+pub static CORRELATION_LENGTH: ParamDef = ParamDef {
+    key: "correlation_length",
+    column: Some("correlation_length_mm"),
+    kind: Kind::Float,
+    unit: "mm",
+    doc: "correlation length of the field imperfection: covariance exp(-r^2/(2 l^2)); the surface is tapered to zero over l at edges held out of plane (kind = \"field\" only)",
+    in_id: InId::IfRelevant,
+    default: |_| Value::Float(DEFAULT_CORRELATION_LENGTH),
+    check: checks::finite_positive,
+    relevant: is_field,
+    ..AMPLITUDE
+};
+
 /// The imperfection parameters, in registry order.
-pub static PARAMS: &[&ParamDef] = &[&AMPLITUDE, &SEED, &MODE];
+pub static PARAMS: &[&ParamDef] = &[&AMPLITUDE, &SEED, &MODE, &KIND, &CORRELATION_LENGTH];
 
 /// Imperfection settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -85,11 +133,15 @@ pub struct Imperfection {
     pub seed: u64,
     /// Geometry or initial displacement.
     pub mode: ImperfectionMode,
+    /// Nodal draw or smooth field.
+    pub kind: ImperfectionKind,
+    /// Correlation length ℓ of the field, mm.
+    pub correlation_length: f64,
 }
 
 impl Default for Imperfection {
     fn default() -> Self {
-        Imperfection { amplitude: 0.1, seed: 1, mode: ImperfectionMode::Geometry }
+        Imperfection { amplitude: 0.1, seed: 1, mode: ImperfectionMode::Geometry, kind: ImperfectionKind::Nodal, correlation_length: DEFAULT_CORRELATION_LENGTH }
     }
 }
 
@@ -97,12 +149,21 @@ impl Imperfection {
     /// The imperfection of a case.
     pub fn from_params(p: &Params) -> Imperfection {
         let mode = ImperfectionMode::from_name(p.text(&MODE)).unwrap_or(ImperfectionMode::Geometry);
-        Imperfection { amplitude: p.f64(&AMPLITUDE), seed: p.u64(&SEED), mode }
+        let kind = ImperfectionKind::from_name(p.text(&KIND)).unwrap_or(ImperfectionKind::Nodal);
+        Imperfection { amplitude: p.f64(&AMPLITUDE), seed: p.u64(&SEED), mode, kind, correlation_length: p.f64(&CORRELATION_LENGTH) }
     }
 
-    /// Offsets (mm) for the nodes flagged `free`, zero elsewhere; one draw per free node in
-    /// node order.
-    pub fn offsets(&self, free: &[bool], thickness: f64) -> Vec<f64> {
+    /// Offsets (mm) of a mesh's nodes (reference positions, quadrilaterals) for the nodes
+    /// flagged `free` (u_z free), zero elsewhere.
+    pub fn offsets(&self, nodes: &[V3], elements: &[[usize; 4]], free: &[bool], thickness: f64) -> Vec<f64> {
+        match self.kind {
+            ImperfectionKind::Nodal => self.nodal(free, thickness),
+            ImperfectionKind::Field => super::random_field::offsets(nodes, elements, free, self.seed, self.correlation_length, self.amplitude * thickness),
+        }
+    }
+
+    /// One draw per free node in node order.
+    fn nodal(&self, free: &[bool], thickness: f64) -> Vec<f64> {
         let a = self.amplitude * thickness;
         let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
         free.iter()
@@ -126,10 +187,10 @@ mod tests {
     #[test]
     fn offsets_are_reproducible_bounded_and_zero_on_supports() {
         let free = [true, false, true, true, true, false, true, true];
-        let imp = Imperfection { amplitude: 0.1, seed: 42, mode: ImperfectionMode::Geometry };
-        let a = imp.offsets(&free, 0.025);
-        assert_eq!(a, imp.offsets(&free, 0.025));
-        assert_ne!(a, Imperfection { seed: 43, ..imp }.offsets(&free, 0.025));
+        let imp = Imperfection { amplitude: 0.1, seed: 42, ..Imperfection::default() };
+        let a = imp.nodal(&free, 0.025);
+        assert_eq!(a, imp.nodal(&free, 0.025));
+        assert_ne!(a, Imperfection { seed: 43, ..imp }.nodal(&free, 0.025));
         for (o, f) in a.iter().zip(free) {
             assert!(o.abs() <= 0.0025);
             if !f {
@@ -138,7 +199,65 @@ mod tests {
         }
         // Pinned values (seed 42, A = 0.1): a change of generator, of the 53-bit mapping or of
         // the draw order would change every study's imperfection, so it must fail here.
-        let b = imp.offsets(&[true; 3], 1.0);
+        let b = imp.nodal(&[true; 3], 1.0);
         assert_eq!(b, vec![0.036379238461334285, 0.0900550815344968, -0.01449671942869606]);
+    }
+
+    /// The sheared sheet's nodes on an nx × ny grid and which of them have u_z free.
+    fn sheet(nx: usize, ny: usize) -> (crate::model::mesh::Mesh, Vec<bool>) {
+        let mesh = crate::model::mesh::mapped_grid(nx, ny, |a, b| [a * 380.0, b * 128.0, 0.0]).unwrap();
+        let free = mesh.nodes.iter().map(|x| x[1] > 1e-9 && x[1] < 128.0 - 1e-9).collect();
+        (mesh, free)
+    }
+
+    #[test]
+    fn the_field_is_the_same_surface_at_the_shared_nodes_of_nested_meshes() {
+        // Issue 31: the same seed gives the same surface on every mesh. Node (i, j) of the
+        // 19 x 8 grid is node (2i, 2j) of the 38 x 16 one and (4i, 4j) of the 76 x 32 one; the
+        // offsets there agree to round-off. The nodal draw (the control) does not: a field drawn
+        // per node would fail here.
+        let field = Imperfection { kind: ImperfectionKind::Field, correlation_length: 20.0, seed: 7, ..Imperfection::default() };
+        let t = 0.025;
+        let grids: Vec<_> = [(19, 8), (38, 16), (76, 32)].into_iter().map(|(nx, ny)| (nx, sheet(nx, ny))).collect();
+        let offsets = |imp: &Imperfection, (m, free): &(crate::model::mesh::Mesh, Vec<bool>)| imp.offsets(&m.nodes, &m.elements, free, t);
+        let coarse = offsets(&field, &grids[0].1);
+        let nodal = Imperfection { kind: ImperfectionKind::Nodal, ..field };
+        for (k, (nx, grid)) in grids.iter().enumerate().skip(1) {
+            let fine = offsets(&field, grid);
+            let fine_nodal = offsets(&nodal, grid);
+            let coarse_nodal = offsets(&nodal, &grids[0].1);
+            let step = 1 << k;
+            let (mut largest, mut nodal_differs) = (0.0f64, false);
+            for j in 0..=8 {
+                for i in 0..=19 {
+                    let (c, f) = (j * 20 + i, (step * j) * (nx + 1) + step * i);
+                    largest = largest.max((coarse[c] - fine[f]).abs());
+                    nodal_differs |= (coarse_nodal[c] - fine_nodal[f]).abs() > 1e-6;
+                }
+            }
+            assert!(largest <= 1e-15, "{nx}: shared nodes differ by {largest:e} mm");
+            assert!(nodal_differs, "the nodal draw should differ between meshes");
+        }
+    }
+
+    #[test]
+    fn the_field_reaches_its_amplitude_and_vanishes_at_the_clamped_edges() {
+        // A = amplitude x t is the surface's largest value (over a grid of spacing l/16, so the
+        // nodes of a fine mesh reach it within 1 %); zero on the held nodes; the taper leaves
+        // the first free row at sin^2(pi h/(2 l)) of the scale or less.
+        let imp = Imperfection { kind: ImperfectionKind::Field, correlation_length: 20.0, seed: 3, ..Imperfection::default() };
+        let (m, free) = sheet(190, 64);
+        let w = imp.offsets(&m.nodes, &m.elements, &free, 0.025);
+        let a = 0.1 * 0.025;
+        let largest = w.iter().fold(0.0f64, |x, v| x.max(v.abs()));
+        assert!(largest <= 1.01 * a && largest >= 0.97 * a, "max |w0| = {largest} against A = {a}");
+        let first_row = (0..=190).map(|i| w[191 + i].abs()).fold(0.0f64, f64::max);
+        let bound = a * (0.5 * std::f64::consts::PI * 2.0 / 20.0).sin().powi(2) * 1.01;
+        assert!(first_row <= bound, "first free row {first_row} against {bound}");
+        for (v, f) in w.iter().zip(&free) {
+            if !f {
+                assert_eq!(*v, 0.0);
+            }
+        }
     }
 }

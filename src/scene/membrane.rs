@@ -143,7 +143,7 @@ impl Membrane {
         // The tension-field membrane is an in-plane model: flat, u_z and rotations held.
         let in_plane = self.formulation.is_tension_field();
         let free: Vec<bool> = flat.nodes.iter().map(|&x| !on_fixed(x) && !on_moved(x)).collect();
-        let offsets = if in_plane { vec![0.0; free.len()] } else { self.imperfection.offsets(&free, self.thickness) };
+        let offsets = if in_plane { vec![0.0; free.len()] } else { self.imperfection.offsets(&flat.nodes, &flat.elements, &free, self.thickness) };
         let mesh = match self.imperfection.mode {
             ImperfectionMode::Geometry => {
                 let nodes = flat.nodes.iter().zip(&offsets).map(|(x, w)| [x[0], x[1], *w]).collect();

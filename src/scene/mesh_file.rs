@@ -152,7 +152,7 @@ impl MeshScene {
         let n = self.mesh.nodes.len();
         let held = self.held(lambda).map_err(ModelError::InvalidBoundary)?;
         let free: Vec<bool> = held.iter().map(|h| h[UZ].is_none()).collect();
-        let offsets = imperfection.offsets(&free, thickness);
+        let offsets = imperfection.offsets(&self.mesh.nodes, &self.mesh.quads, &free, thickness);
         let nodes: Vec<V3> = match imperfection.mode {
             ImperfectionMode::Geometry => self.mesh.nodes.iter().zip(&offsets).map(|(x, w)| [x[0], x[1], x[2] + w]).collect(),
             ImperfectionMode::Displacement => self.mesh.nodes.clone(),

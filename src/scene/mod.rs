@@ -5,6 +5,7 @@
 pub mod imperfection;
 pub mod membrane;
 pub mod mesh_file;
+pub mod random_field;
 pub mod toggle;
 
 use crate::param::{checks, InId, Kind, ParamDef, Params, Scope, Value};

@@ -3,6 +3,13 @@ gmsh). The .msh files are committed; run this script from anywhere to make them 
 
     python3 studies/meshes/make_meshes.py
 
+The finer crest-aligned meshes of the convergence study (issue 30; too large to commit) are
+made on demand, into a folder of your choice:
+
+    python3 studies/meshes/make_meshes.py --aligned 2 1.4 1 --out outputs/meshes
+
+writes outputs/meshes/shear-aligned-2mm.msh, -1.4mm.msh and -1mm.msh (sizes in mm).
+
 - shear-10mm.msh, shear-10mm-binary.msh: the sheared sheet (380 x 128 mm) on the built-in
   38 x 13 structured mesh, nodes and quadrilaterals in the built-in order (node (i, j) is
   number j*(nx+1) + i + 1), as ASCII and as binary MSH 4.1. With the supports of
@@ -90,7 +97,7 @@ def unstructured(name: str, size: float) -> None:
     gmsh.model.remove()
 
 
-def aligned(name: str, size: float) -> None:
+def aligned(name: str, size: float, folder: str = HERE) -> None:
     """The sheet with its central region meshed along the wrinkles: the parallelogram
     (0, 0), (LX - LY, 0), (LX, LY), (LY, LY) as a structured grid of parallelograms whose edges
     run along x and at 45 degrees (the crests' direction), the two end triangles as
@@ -116,7 +123,7 @@ def aligned(name: str, size: float) -> None:
     gmsh.model.addPhysicalGroup(1, [top_right, top_left], name="top")
     gmsh.model.addPhysicalGroup(2, [middle, end_left, end_right], name="sheet")
     gmsh.option.setNumber("Mesh.Binary", 0)
-    gmsh.write(os.path.join(HERE, name + ".msh"))
+    gmsh.write(os.path.join(folder, name + ".msh"))
     gmsh.model.remove()
 
 
@@ -175,10 +182,27 @@ def scordelis_lo(name: str, n: int, r: float = 25.0, half_length: float = 25.0, 
     gmsh.model.remove()
 
 
+def size_name(size: float) -> str:
+    """2.0 -> '2mm', 1.4 -> '1.4mm'."""
+    return f"{size:g}mm"
+
+
 if __name__ == "__main__":
+    import argparse
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--aligned", type=float, nargs="+", metavar="MM", help="only the crest-aligned sheet at these element sizes (mm)")
+    parser.add_argument("--out", default=HERE, help="folder for --aligned meshes (default: this folder)")
+    args = parser.parse_args()
     gmsh.initialize()
     gmsh.option.setNumber("General.Terminal", 0)
     gmsh.option.setNumber("Mesh.MshFileVersion", 4.1)
+    if args.aligned:
+        os.makedirs(args.out, exist_ok=True)
+        for size in args.aligned:
+            aligned("shear-aligned-" + size_name(size), size, args.out)
+        gmsh.finalize()
+        raise SystemExit(0)
     structured("shear-10mm", 38, 13)
     structured("shear-10mm-binary", 38, 13, binary=True)
     unstructured("shear-unstructured-4mm", 4.0)
