@@ -7,7 +7,11 @@ use std::process::ExitCode;
 use wrinkle::study::{self, RunOptions, Shard, Study};
 
 #[derive(Parser)]
-#[command(name = "wrinkle", version, about = "Wrinkling analysis of thin membranes with nonlinear MITC4 shells (units: mm, N, MPa, s)")]
+#[command(
+    name = "wrinkle",
+    version,
+    about = "Wrinkling analysis of thin membranes with nonlinear MITC4 shells (units: mm, N, MPa, s)"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -85,7 +89,11 @@ fn main() -> ExitCode {
             let rows = wrinkle::verify::run_all();
             // A closed pipe (`wrinkle verify | head`) ends the output, not the process by a panic.
             let _ = write!(std::io::stdout().lock(), "{}", wrinkle::verify::render(&rows, csv));
-            if rows.iter().filter(|r| r.counts()).all(|r| r.pass()) { ExitCode::SUCCESS } else { ExitCode::FAILURE }
+            if rows.iter().filter(|r| r.counts()).all(|r| r.pass()) {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::FAILURE
+            }
         }
         Command::Cases { study } => match Study::load(&study) {
             Err(e) => fail(e),

@@ -36,7 +36,12 @@ impl Workers {
     pub fn new(threads: usize) -> Result<Workers, rayon::ThreadPoolBuildError> {
         let threads = threads.max(1);
         let pool = if threads > 1 {
-            Some(Arc::new(rayon::ThreadPoolBuilder::new().num_threads(threads - 1).thread_name(|i| format!("wrinkle-worker-{i}")).build()?))
+            Some(Arc::new(
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads - 1)
+                    .thread_name(|i| format!("wrinkle-worker-{i}"))
+                    .build()?,
+            ))
         } else {
             None
         };

@@ -63,7 +63,9 @@ impl Kind {
             Kind::Float => "a number".into(),
             Kind::UInt => "a non-negative integer".into(),
             Kind::Bool => "a boolean".into(),
-            Kind::Choice(c) => format!("one of {}", c.iter().map(|s| format!("\"{s}\"")).collect::<Vec<_>>().join(", ")),
+            Kind::Choice(c) => {
+                format!("one of {}", c.iter().map(|s| format!("\"{s}\"")).collect::<Vec<_>>().join(", "))
+            }
             Kind::Levels => "a list of numbers".into(),
         }
     }
@@ -196,7 +198,14 @@ impl ParamDef {
 
     /// Whether the value has this parameter's kind.
     pub fn accepts(&self, v: &Value) -> bool {
-        matches!((self.kind, v), (Kind::Float, Value::Float(_)) | (Kind::UInt, Value::UInt(_)) | (Kind::Bool, Value::Bool(_)) | (Kind::Choice(_), Value::Text(_)) | (Kind::Levels, Value::Levels(_)))
+        matches!(
+            (self.kind, v),
+            (Kind::Float, Value::Float(_))
+                | (Kind::UInt, Value::UInt(_))
+                | (Kind::Bool, Value::Bool(_))
+                | (Kind::Choice(_), Value::Text(_))
+                | (Kind::Levels, Value::Levels(_))
+        )
     }
 }
 
@@ -237,19 +246,31 @@ pub mod checks {
     /// stiffness underflow, and the solve would "converge" at step 0 with zero energy).
     pub fn finite_positive(v: &Value, _: SceneKind) -> Result<(), String> {
         let x = float(v);
-        if x.is_finite() && x >= MIN_POSITIVE { Ok(()) } else { Err(format!("must be finite and > 0 (at least {MIN_POSITIVE:e}), got {x}")) }
+        if x.is_finite() && x >= MIN_POSITIVE {
+            Ok(())
+        } else {
+            Err(format!("must be finite and > 0 (at least {MIN_POSITIVE:e}), got {x}"))
+        }
     }
 
     /// Finite.
     pub fn finite(v: &Value, _: SceneKind) -> Result<(), String> {
         let x = float(v);
-        if x.is_finite() { Ok(()) } else { Err(format!("must be finite, got {x}")) }
+        if x.is_finite() {
+            Ok(())
+        } else {
+            Err(format!("must be finite, got {x}"))
+        }
     }
 
     /// Finite and ≥ 0.
     pub fn finite_non_negative(v: &Value, _: SceneKind) -> Result<(), String> {
         let x = float(v);
-        if x.is_finite() && x >= 0.0 { Ok(()) } else { Err(format!("must be finite and >= 0, got {x}")) }
+        if x.is_finite() && x >= 0.0 {
+            Ok(())
+        } else {
+            Err(format!("must be finite and >= 0, got {x}"))
+        }
     }
 
     /// An integer ≥ 1.
@@ -264,13 +285,21 @@ pub mod checks {
     /// In the open interval (0, 1): a tolerance on R or U.
     pub fn tolerance(v: &Value, _: SceneKind) -> Result<(), String> {
         let x = float(v);
-        if x.is_finite() && x > 0.0 && x < 1.0 { Ok(()) } else { Err(format!("must lie in (0, 1), got {x}")) }
+        if x.is_finite() && x > 0.0 && x < 1.0 {
+            Ok(())
+        } else {
+            Err(format!("must lie in (0, 1), got {x}"))
+        }
     }
 
     /// In (0, 1]: a reduction factor.
     pub fn fraction(v: &Value, _: SceneKind) -> Result<(), String> {
         let x = float(v);
-        if x.is_finite() && x > 0.0 && x <= 1.0 { Ok(()) } else { Err(format!("must lie in (0, 1], got {x}")) }
+        if x.is_finite() && x > 0.0 && x <= 1.0 {
+            Ok(())
+        } else {
+            Err(format!("must lie in (0, 1], got {x}"))
+        }
     }
 }
 
@@ -296,13 +325,21 @@ impl Params {
 
     /// The value of a registered parameter.
     pub fn value(&self, def: &ParamDef) -> Value {
-        self.entries.iter().find(|(d, _)| std::ptr::eq(*d, def)).map(|(_, v)| *v).unwrap_or_else(|| panic!("{} is not in the registry (param::registry)", def.dotted()))
+        self.entries
+            .iter()
+            .find(|(d, _)| std::ptr::eq(*d, def))
+            .map(|(_, v)| *v)
+            .unwrap_or_else(|| panic!("{} is not in the registry (param::registry)", def.dotted()))
     }
 
     /// Set a registered parameter (the value must have its kind).
     pub fn set(&mut self, def: &ParamDef, v: Value) {
         debug_assert!(def.accepts(&v), "{}: {v:?} is not of kind {:?}", def.dotted(), def.kind);
-        let slot = self.entries.iter_mut().find(|(d, _)| std::ptr::eq(*d, def)).unwrap_or_else(|| panic!("{} is not in the registry", def.dotted()));
+        let slot = self
+            .entries
+            .iter_mut()
+            .find(|(d, _)| std::ptr::eq(*d, def))
+            .unwrap_or_else(|| panic!("{} is not in the registry", def.dotted()));
         slot.1 = v;
     }
 

@@ -128,7 +128,16 @@ impl Assembler {
                 fill[n] += 1;
             }
         }
-        Assembler { n, col_ptr, row_idx, scatter, node_ptr, node_elements, workers: Workers::default(), scratch: Scratch::default() }
+        Assembler {
+            n,
+            col_ptr,
+            row_idx,
+            scatter,
+            node_ptr,
+            node_elements,
+            workers: Workers::default(),
+            scratch: Scratch::default(),
+        }
     }
 
     /// Evaluate on `threads` threads (≥ 1; results do not depend on it): the caller and a
@@ -191,7 +200,14 @@ impl Assembler {
     }
 
     /// Internal force and a tangent of the given kind (`Stiffness`).
-    pub fn tangent_of(&self, model: &Model, state: &State, q_nodal: &mut [f64], k_values: &mut [f64], kind: Stiffness) -> f64 {
+    pub fn tangent_of(
+        &self,
+        model: &Model,
+        state: &State,
+        q_nodal: &mut [f64],
+        k_values: &mut [f64],
+        kind: Stiffness,
+    ) -> f64 {
         assert_eq!(k_values.len(), self.nnz(), "tangent value buffer must match the pattern");
         q_nodal.fill(0.0);
         k_values.fill(0.0);
@@ -232,7 +248,8 @@ impl Assembler {
         let mut buf = self.scratch.0.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
         let elements = &model.elements;
         buf.resize(elements.len() * FORCE_STRIDE, 0.0);
-        let mut pieces: Vec<_> = ranges(elements.len(), ELEMENT_PIECE).zip(buf.chunks_mut(ELEMENT_PIECE * FORCE_STRIDE)).collect();
+        let mut pieces: Vec<_> =
+            ranges(elements.len(), ELEMENT_PIECE).zip(buf.chunks_mut(ELEMENT_PIECE * FORCE_STRIDE)).collect();
         self.workers.each(&mut pieces, |(range, vals)| {
             let mut qe = [0.0; ELEMENT_DOFS];
             for (e, v) in elements[range.clone()].iter().zip(vals.chunks_mut(FORCE_STRIDE)) {
@@ -243,7 +260,8 @@ impl Assembler {
         });
         let buf = &*buf;
         let energy = buf.chunks(FORCE_STRIDE).fold(0.0, |w, v| w + v[0]);
-        let mut nodal: Vec<_> = ranges(model.mesh.n_nodes(), NODE_PIECE).zip(q_nodal.chunks_mut(NODE_PIECE * DOFS_PER_NODE)).collect();
+        let mut nodal: Vec<_> =
+            ranges(model.mesh.n_nodes(), NODE_PIECE).zip(q_nodal.chunks_mut(NODE_PIECE * DOFS_PER_NODE)).collect();
         self.workers.each(&mut nodal, |(nodes, q)| {
             for (n, qn) in nodes.clone().zip(q.chunks_mut(DOFS_PER_NODE)) {
                 qn.fill(0.0);
@@ -262,14 +280,22 @@ impl Assembler {
     /// The threaded `tangent_of`: per batch of `TANGENT_BATCH` elements, the elements on the
     /// workers into the scratch buffer (W, Q, then K row-major), then scattered by this thread
     /// in element order.
-    fn threaded_tangent(&self, model: &Model, state: &State, q_nodal: &mut [f64], k_values: &mut [f64], kind: Stiffness) -> f64 {
+    fn threaded_tangent(
+        &self,
+        model: &Model,
+        state: &State,
+        q_nodal: &mut [f64],
+        k_values: &mut [f64],
+        kind: Stiffness,
+    ) -> f64 {
         let mut buf = self.scratch.0.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
         let elements = &model.elements;
         buf.resize(TANGENT_BATCH.min(elements.len()) * TANGENT_STRIDE, 0.0);
         let mut energy = 0.0;
         for (b, block) in elements.chunks(TANGENT_BATCH).enumerate() {
             let out = &mut buf[..block.len() * TANGENT_STRIDE];
-            let mut pieces: Vec<_> = block.chunks(TANGENT_PIECE).zip(out.chunks_mut(TANGENT_PIECE * TANGENT_STRIDE)).collect();
+            let mut pieces: Vec<_> =
+                block.chunks(TANGENT_PIECE).zip(out.chunks_mut(TANGENT_PIECE * TANGENT_STRIDE)).collect();
             self.workers.each(&mut pieces, |(els, vals)| {
                 let mut qe = [0.0; ELEMENT_DOFS];
                 let mut ke = [[0.0; ELEMENT_DOFS]; ELEMENT_DOFS];
@@ -356,7 +382,11 @@ mod tests {
     #[test]
     fn external_force_is_lambda_times_the_loads_in_a_reused_buffer() {
         let mesh = crate::model::mesh::rectangle(2.0, 1.0, 2, 1).unwrap();
-        let section = crate::model::section::ShellSection::new(crate::model::section::Material { youngs_modulus: 1.0, poisson_ratio: 0.3, density: 1.0 }, 0.1).unwrap();
+        let section = crate::model::section::ShellSection::new(
+            crate::model::section::Material { youngs_modulus: 1.0, poisson_ratio: 0.3, density: 1.0 },
+            0.1,
+        )
+        .unwrap();
         let mut b = crate::model::ModelBuilder::new(mesh, section);
         let (f, m) = ([1.0, -2.0, 3.0], [0.5, 0.25, -1.0]);
         b.force(2, f).unwrap().force(2, f).unwrap().moment(5, m).unwrap();

@@ -388,7 +388,13 @@ impl ReducedMembrane {
         let mut b = [[0.0; ELEMENT_DOFS]; 5];
         for c in 0..4 {
             let (dr, ds, g) = (CENTRE.dr[c], CENTRE.ds[c], self.gamma[c]);
-            let rows = [scale(dr, a1), scale(ds, a2), add(scale(dr, a2), scale(ds, a1)), add(scale(g, a1), scale(dr, q)), add(scale(g, a2), scale(ds, q))];
+            let rows = [
+                scale(dr, a1),
+                scale(ds, a2),
+                add(scale(dr, a2), scale(ds, a1)),
+                add(scale(g, a1), scale(dr, q)),
+                add(scale(g, a2), scale(ds, q)),
+            ];
             for (row, v) in b.iter_mut().zip(rows) {
                 row[5 * c..5 * c + 3].copy_from_slice(&v);
             }
@@ -415,7 +421,11 @@ impl ReducedMembrane {
             for bb in 0..4 {
                 let (dra, dsa, ga) = (CENTRE.dr[a], CENTRE.ds[a], self.gamma[a]);
                 let (drb, dsb, gb) = (CENTRE.dr[bb], CENTRE.ds[bb], self.gamma[bb]);
-                s_xx[a][bb] += n[0] * dra * drb + n[1] * dsa * dsb + n[2] * (dra * dsb + dsa * drb) + p[0] * (ga * drb + dra * gb) + p[1] * (ga * dsb + dsa * gb);
+                s_xx[a][bb] += n[0] * dra * drb
+                    + n[1] * dsa * dsb
+                    + n[2] * (dra * dsb + dsa * drb)
+                    + p[0] * (ga * drb + dra * gb)
+                    + p[1] * (ga * dsb + dsa * gb);
             }
         }
     }
@@ -467,11 +477,25 @@ pub struct DirectorGradient {
 
 impl Mitc4 {
     /// Precompute the element from its reference nodes (mm) and unit directors.
-    pub fn new(nodes: [usize; 4], x: [V3; 4], d: [V3; 4], section: &ShellSection, formulation: Formulation) -> Result<Mitc4, String> {
+    pub fn new(
+        nodes: [usize; 4],
+        x: [V3; 4],
+        d: [V3; 4],
+        section: &ShellSection,
+        formulation: Formulation,
+    ) -> Result<Mitc4, String> {
         let h = section.thickness;
         let c = section.plane_stress_modulus();
         let kg = section.transverse_shear_modulus();
-        let mut gauss = [GaussData { dm: [0.0; 6], db: [0.0; 6], ds: [0.0; 3], e_ref: [0.0; 3], k_ref: [0.0; 3], t: [[0.0; 3]; 3], area: 0.0 }; 4];
+        let mut gauss = [GaussData {
+            dm: [0.0; 6],
+            db: [0.0; 6],
+            ds: [0.0; 3],
+            e_ref: [0.0; 3],
+            k_ref: [0.0; 3],
+            t: [[0.0; 3]; 3],
+            area: 0.0,
+        }; 4];
         for (g, sh) in GAUSS.iter().enumerate() {
             let a1 = combine(&sh.dr, &x);
             let a2 = combine(&sh.ds, &x);
@@ -515,7 +539,9 @@ impl Mitc4 {
             tying_ref[p] = dot(a, combine(&sh.n, &d));
         }
         let twist_ref = Twist::at(&x, &d).t;
-        let law = formulation.is_tension_field().then(|| TensionField::new(&section.material, h, section.element.slack_stiffness));
+        let law = formulation
+            .is_tension_field()
+            .then(|| TensionField::new(&section.material, h, section.element.slack_stiffness));
         if law.is_some() {
             for gp in gauss.iter_mut() {
                 gp.db = [0.0; 6];
@@ -546,7 +572,12 @@ impl Mitc4 {
     /// energy h J W(ε), the covariant resultant n = h J Tᵀ S and, when asked, the covariant
     /// tangent h J Tᵀ D T (packed like `dm`), with ε = T ê.
     #[inline(always)]
-    fn tension_field_response(law: &TensionField, gp: &GaussData, e: [f64; 3], tangent: bool) -> (f64, [f64; 3], [f64; 6]) {
+    fn tension_field_response(
+        law: &TensionField,
+        gp: &GaussData,
+        e: [f64; 3],
+        tangent: bool,
+    ) -> (f64, [f64; 3], [f64; 6]) {
         let t = &gp.t;
         let eps = [0, 1, 2].map(|i| t[i][0] * e[0] + t[i][1] * e[1] + t[i][2] * e[2]);
         let r = law.response(eps);
@@ -696,12 +727,23 @@ impl Mitc4 {
     }
 
     /// Internal force and the consistent tangent K = ∂Q/∂(u, α, β) (full 20×20, symmetric).
-    pub fn tangent(&self, kin: &ElementKinematics, q: &mut [f64; ELEMENT_DOFS], k: &mut [[f64; ELEMENT_DOFS]; ELEMENT_DOFS]) -> f64 {
+    pub fn tangent(
+        &self,
+        kin: &ElementKinematics,
+        q: &mut [f64; ELEMENT_DOFS],
+        k: &mut [[f64; ELEMENT_DOFS]; ELEMENT_DOFS],
+    ) -> f64 {
         self.tangent_of(kin, q, k, Stiffness::Consistent)
     }
 
     /// Internal force and a tangent of the requested kind.
-    pub fn tangent_of(&self, kin: &ElementKinematics, q: &mut [f64; ELEMENT_DOFS], k: &mut [[f64; ELEMENT_DOFS]; ELEMENT_DOFS], kind: Stiffness) -> f64 {
+    pub fn tangent_of(
+        &self,
+        kin: &ElementKinematics,
+        q: &mut [f64; ELEMENT_DOFS],
+        k: &mut [[f64; ELEMENT_DOFS]; ELEMENT_DOFS],
+        kind: Stiffness,
+    ) -> f64 {
         let x = &kin.x;
         let d = &kin.d;
         let mut g = DirectorGradient::default();
@@ -848,14 +890,20 @@ impl Mitc4 {
                 let row = &mut k[i];
                 if membrane {
                     for j in i..ELEMENT_DOFS {
-                        row[j] += bm0 * dbm[0][j] + bm1 * dbm[1][j] + bm2 * dbm[2][j]
-                            + bb0 * dbb[0][j] + bb1 * dbb[1][j] + bb2 * dbb[2][j]
-                            + bs0 * dbs[0][j] + bs1 * dbs[1][j];
+                        row[j] += bm0 * dbm[0][j]
+                            + bm1 * dbm[1][j]
+                            + bm2 * dbm[2][j]
+                            + bb0 * dbb[0][j]
+                            + bb1 * dbb[1][j]
+                            + bb2 * dbb[2][j]
+                            + bs0 * dbs[0][j]
+                            + bs1 * dbs[1][j];
                     }
                 } else {
                     // The same sum without the zero membrane terms (`gauss_membrane`).
                     for j in i..ELEMENT_DOFS {
-                        row[j] += bb0 * dbb[0][j] + bb1 * dbb[1][j] + bb2 * dbb[2][j] + bs0 * dbs[0][j] + bs1 * dbs[1][j];
+                        row[j] +=
+                            bb0 * dbb[0][j] + bb1 * dbb[1][j] + bb2 * dbb[2][j] + bs0 * dbs[0][j] + bs1 * dbs[1][j];
                     }
                 }
             }
@@ -908,8 +956,16 @@ impl Mitc4 {
                     let t1 = -s_xd[a][b] * kin.v2[b][i];
                     let t2 = s_xd[a][b] * kin.v1[b][i];
                     let (ra, cb3, cb4) = (5 * a + i, 5 * b + 3, 5 * b + 4);
-                    if ra <= cb3 { k[ra][cb3] += t1 } else { k[cb3][ra] += t1 }
-                    if ra <= cb4 { k[ra][cb4] += t2 } else { k[cb4][ra] += t2 }
+                    if ra <= cb3 {
+                        k[ra][cb3] += t1
+                    } else {
+                        k[cb3][ra] += t1
+                    }
+                    if ra <= cb4 {
+                        k[ra][cb4] += t2
+                    } else {
+                        k[cb4][ra] += t2
+                    }
                 }
             }
             // Second variation of the director: ∂²d/∂α² = ∂²d/∂β² = −d.

@@ -6,9 +6,9 @@ pub mod rotation;
 pub mod tension_field;
 
 use crate::model::state::State;
+use crate::model::Model;
 use crate::param::{checks, InId, Kind, ParamDef, Params, Scope, Value};
 use crate::scene::SceneKind;
-use crate::model::Model;
 use crate::vec3::V3;
 
 /// How the four-node shell interpolates its strains.

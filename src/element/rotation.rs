@@ -41,7 +41,8 @@ impl Triad {
         let (a, b) = rodrigues(phi2);
         let Triad { v1, v2, v3 } = *self;
         let w3: V3 = std::array::from_fn(|i| (1.0 - b * phi2) * v3[i] + a * (beta * v1[i] - alpha * v2[i]));
-        let w1: V3 = std::array::from_fn(|i| (1.0 - b * beta * beta) * v1[i] + b * alpha * beta * v2[i] - a * beta * v3[i]);
+        let w1: V3 =
+            std::array::from_fn(|i| (1.0 - b * beta * beta) * v1[i] + b * alpha * beta * v2[i] - a * beta * v3[i]);
         self.orthonormalize(w1, w3);
     }
 
@@ -68,7 +69,11 @@ impl Triad {
 /// pass of a DR step otherwise waits on twice per node.
 fn unit(w: V3) -> V3 {
     let s = dot(w, w);
-    if (s - 1.0).abs() < 1e-9 { scale(0.5 * (3.0 - s), w) } else { normalize(w) }
+    if (s - 1.0).abs() < 1e-9 {
+        scale(0.5 * (3.0 - s), w)
+    } else {
+        normalize(w)
+    }
 }
 
 /// Rodrigues: exp(θ̂) = I + (sin φ/φ) θ̂ + ((1 − cos φ)/φ²) θ̂², φ = |θ|.
@@ -150,7 +155,12 @@ mod tests {
             let r = rotation_matrix(theta);
             for i in 0..3 {
                 for j in 0..3 {
-                    assert!((r[i][j] - exact[i][j]).abs() <= 4e-17 + 2e-16 * exact[i][j].abs(), "φ = {phi}: {i}{j}: {} against {}", r[i][j], exact[i][j]);
+                    assert!(
+                        (r[i][j] - exact[i][j]).abs() <= 4e-17 + 2e-16 * exact[i][j].abs(),
+                        "φ = {phi}: {i}{j}: {} against {}",
+                        r[i][j],
+                        exact[i][j]
+                    );
                 }
             }
         }
@@ -163,7 +173,12 @@ mod tests {
         let t0 = Triad::from_director([0.3, -0.2, 0.9]);
         let mut t = t0;
         t.rotate(std::f64::consts::FRAC_PI_2, 0.0);
-        assert!(norm(sub(t.v3, scale(-1.0, t0.v2))) < 1e-15 && norm(sub(t.v2, t0.v3)) < 1e-15 && norm(sub(t.v1, t0.v1)) < 1e-15, "{t:?}");
+        assert!(
+            norm(sub(t.v3, scale(-1.0, t0.v2))) < 1e-15
+                && norm(sub(t.v2, t0.v3)) < 1e-15
+                && norm(sub(t.v1, t0.v1)) < 1e-15,
+            "{t:?}"
+        );
         let mut t = t0;
         t.rotate(0.0, std::f64::consts::FRAC_PI_2);
         assert!(norm(sub(t.v3, t0.v1)) < 1e-15 && norm(sub(t.v2, t0.v2)) < 1e-15, "{t:?}");
@@ -175,7 +190,11 @@ mod tests {
             let mut t = t0;
             t.rotate(alpha, beta);
             for (got, v) in [(t.v1, t0.v1), (t.v2, t0.v2), (t.v3, t0.v3)] {
-                assert!(norm(sub(got, mat_vec(&r, v))) < 1e-15, "α = {alpha}, β = {beta}: {got:?} against {:?}", mat_vec(&r, v));
+                assert!(
+                    norm(sub(got, mat_vec(&r, v))) < 1e-15,
+                    "α = {alpha}, β = {beta}: {got:?} against {:?}",
+                    mat_vec(&r, v)
+                );
             }
         }
     }

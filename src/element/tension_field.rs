@@ -78,7 +78,11 @@ impl Principal {
     /// Angle θ of the major direction from the frame's first axis, degrees in (−90, 90].
     pub fn angle_deg(&self) -> f64 {
         let t = 0.5 * self.sin2.atan2(self.cos2).to_degrees();
-        if t <= -90.0 { t + 180.0 } else { t }
+        if t <= -90.0 {
+            t + 180.0
+        } else {
+            t
+        }
     }
 }
 
@@ -168,7 +172,12 @@ impl TensionField {
                 tangent[i][j] += eta * c[i][j];
             }
         }
-        Response { energy: energy + eta * elastic_energy, stress: [0, 1, 2].map(|i| stress[i] + eta * ce[i]), tangent, state }
+        Response {
+            energy: energy + eta * elastic_energy,
+            stress: [0, 1, 2].map(|i| stress[i] + eta * ce[i]),
+            tangent,
+            state,
+        }
     }
 }
 
@@ -213,11 +222,19 @@ mod tests {
                     m[j] -= h;
                     let (rp, rm) = (l.response(p), l.response(m));
                     let ds = (rp.energy - rm.energy) / (2.0 * h);
-                    assert!((ds - r.stress[j]).abs() <= 1e-6 * r.stress.iter().fold(1e-9f64, |a, s| a.max(s.abs())), "S[{j}] at {eps:?}: {ds} vs {}", r.stress[j]);
+                    assert!(
+                        (ds - r.stress[j]).abs() <= 1e-6 * r.stress.iter().fold(1e-9f64, |a, s| a.max(s.abs())),
+                        "S[{j}] at {eps:?}: {ds} vs {}",
+                        r.stress[j]
+                    );
                     for i in 0..3 {
                         let dd = (rp.stress[i] - rm.stress[i]) / (2.0 * h);
                         let tol = 1e-5 * KAPTON.youngs_modulus;
-                        assert!((dd - r.tangent[i][j]).abs() <= tol, "D[{i}][{j}] at {eps:?} (eta {eta}): {dd} vs {}", r.tangent[i][j]);
+                        assert!(
+                            (dd - r.tangent[i][j]).abs() <= tol,
+                            "D[{i}][{j}] at {eps:?} (eta {eta}): {dd} vs {}",
+                            r.tangent[i][j]
+                        );
                     }
                 }
             }
@@ -244,11 +261,17 @@ mod tests {
         // Taut–wrinkled: ε₂ = −ν ε₁ on principal axes.
         let e1 = 2e-3;
         let nu = KAPTON.poisson_ratio;
-        for (eps2, side) in [(-nu * e1 * (1.0 - 1e-9), MembraneState::Taut), (-nu * e1 * (1.0 + 1e-9), MembraneState::Wrinkled)] {
+        for (eps2, side) in
+            [(-nu * e1 * (1.0 - 1e-9), MembraneState::Taut), (-nu * e1 * (1.0 + 1e-9), MembraneState::Wrinkled)]
+        {
             let r = l.response([e1, eps2, 0.0]);
             assert_eq!(r.state, side);
             assert!((r.energy - 0.5 * e * e1 * e1).abs() < 1e-6 * r.energy, "{side:?}: {}", r.energy);
-            assert!((r.stress[0] - e * e1).abs() < 1e-6 * e * e1 && r.stress[1].abs() < 1e-6 * e * e1, "{side:?}: {:?}", r.stress);
+            assert!(
+                (r.stress[0] - e * e1).abs() < 1e-6 * e * e1 && r.stress[1].abs() < 1e-6 * e * e1,
+                "{side:?}: {:?}",
+                r.stress
+            );
         }
         // Wrinkled–slack: ε₁ → 0⁺.
         let r = l.response([1e-12, -1e-3, 0.0]);

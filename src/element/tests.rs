@@ -1,9 +1,9 @@
 //! Property tests of the MITC4 kernel against invariants and finite differences.
 
 use super::mitc4::{DirectorGradient, Mitc4, ELEMENT_DOFS};
-use super::Formulation;
 use super::rotation::{left_jacobian, rotation_matrix, Triad};
 use super::ElementKinematics;
+use super::Formulation;
 use crate::model::section::{Material, ShellSection};
 use crate::vec3::{add, axpy, cross, dot, mat_vec, normalize, scale, V3};
 
@@ -132,7 +132,8 @@ fn chart_gradient_is_central_difference_of_energy_in_the_same_chart() {
             case.elem.director_gradient(&x, &d, &mut g)
         };
         let mut rng = Rng(99);
-        let base: [f64; ELEMENT_DOFS] = std::array::from_fn(|k| if k % 5 >= 3 { 0.4 * rng.next() } else { 0.3 * rng.next() });
+        let base: [f64; ELEMENT_DOFS] =
+            std::array::from_fn(|k| if k % 5 >= 3 { 0.4 * rng.next() } else { 0.3 * rng.next() });
         let g = case.chart_gradient(&base);
         let gn = g.iter().map(|v| v * v).sum::<f64>().sqrt();
         for j in 0..ELEMENT_DOFS {
@@ -307,7 +308,10 @@ fn membrane_strain_of_a_homogeneous_stretch_is_exact() {
 fn symmetric_eigenvalues(mut a: [[f64; ELEMENT_DOFS]; ELEMENT_DOFS]) -> Vec<f64> {
     let n = ELEMENT_DOFS;
     for _sweep in 0..100 {
-        let off: f64 = (0..n).flat_map(|i| (0..n).filter(move |&j| j != i).map(move |j| (i, j))).map(|(i, j)| a[i][j] * a[i][j]).sum();
+        let off: f64 = (0..n)
+            .flat_map(|i| (0..n).filter(move |&j| j != i).map(move |j| (i, j)))
+            .map(|(i, j)| a[i][j] * a[i][j])
+            .sum();
         let diag: f64 = (0..n).map(|i| a[i][i] * a[i][i]).sum();
         if off <= 1e-30 * diag {
             break;
@@ -358,7 +362,8 @@ fn reference_tangent_has_the_six_rigid_body_modes_and_no_other() {
         sec.element.hourglass_stiffness = hourglass;
         let elem = Mitc4::new([0, 1, 2, 3], x0, d0, &sec, f).unwrap();
         let triads = d0.map(Triad::from_director);
-        let kin = ElementKinematics { x: x0, d: triads.map(|t| t.v3), v1: triads.map(|t| t.v1), v2: triads.map(|t| t.v2) };
+        let kin =
+            ElementKinematics { x: x0, d: triads.map(|t| t.v3), v1: triads.map(|t| t.v1), v2: triads.map(|t| t.v2) };
         let mut q = [0.0; ELEMENT_DOFS];
         let mut k = [[0.0; ELEMENT_DOFS]; ELEMENT_DOFS];
         elem.tangent(&kin, &mut q, &mut k);

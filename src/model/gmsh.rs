@@ -78,7 +78,8 @@ impl<'a> Reader<'a> {
         if start == self.pos {
             return Err(self.err("unexpected end of file"));
         }
-        std::str::from_utf8(&self.bytes[start..self.pos]).map_err(|_| self.err("not ASCII text where a number was expected"))
+        std::str::from_utf8(&self.bytes[start..self.pos])
+            .map_err(|_| self.err("not ASCII text where a number was expected"))
     }
 
     /// The rest of the current line (after leading whitespace), without the newline.
@@ -108,7 +109,11 @@ impl<'a> Reader<'a> {
     }
 
     fn take<const N: usize>(&mut self) -> Result<[u8; N], String> {
-        let end = self.pos.checked_add(N).filter(|&e| e <= self.bytes.len()).ok_or_else(|| self.err("unexpected end of binary data"))?;
+        let end = self
+            .pos
+            .checked_add(N)
+            .filter(|&e| e <= self.bytes.len())
+            .ok_or_else(|| self.err("unexpected end of binary data"))?;
         let mut b = [0u8; N];
         b.copy_from_slice(&self.bytes[self.pos..end]);
         self.pos = end;
@@ -117,7 +122,11 @@ impl<'a> Reader<'a> {
 
     /// An `int` (4 bytes in binary files).
     fn int(&mut self) -> Result<i64, String> {
-        if self.binary { Ok(i32::from_le_bytes(self.take()?) as i64) } else { self.ascii_int() }
+        if self.binary {
+            Ok(i32::from_le_bytes(self.take()?) as i64)
+        } else {
+            self.ascii_int()
+        }
     }
 
     /// A `size_t` (8 bytes in binary files of data size 8).
@@ -132,7 +141,11 @@ impl<'a> Reader<'a> {
 
     /// A `double`.
     fn float(&mut self) -> Result<f64, String> {
-        if self.binary { Ok(f64::from_le_bytes(self.take()?)) } else { self.ascii_float() }
+        if self.binary {
+            Ok(f64::from_le_bytes(self.take()?))
+        } else {
+            self.ascii_float()
+        }
     }
 
     /// A count that must fit in what the rest of the file could hold (so that a corrupt count
@@ -153,7 +166,9 @@ impl<'a> Reader<'a> {
         self.skip_space();
         let line = self.rest_of_line()?;
         if line.trim() != format!("$End{section}") {
-            return Err(self.err(format!("expected $End{section}, found '{}'", line.chars().take(40).collect::<String>())));
+            return Err(
+                self.err(format!("expected $End{section}, found '{}'", line.chars().take(40).collect::<String>()))
+            );
         }
         Ok(())
     }
@@ -164,7 +179,8 @@ type Entities = HashMap<(i64, i64), Vec<i64>>;
 
 fn read_entities(r: &mut Reader) -> Result<Entities, String> {
     let mut out = Entities::new();
-    let counts = [r.count("numPoints", 1)?, r.count("numCurves", 1)?, r.count("numSurfaces", 1)?, r.count("numVolumes", 1)?];
+    let counts =
+        [r.count("numPoints", 1)?, r.count("numCurves", 1)?, r.count("numSurfaces", 1)?, r.count("numVolumes", 1)?];
     for (dim, &n) in counts.iter().enumerate() {
         for _ in 0..n {
             let tag = r.int()?;
@@ -206,7 +222,10 @@ pub fn read(bytes: &[u8]) -> Result<GmshMesh, String> {
         }
         let header = r.rest_of_line()?.trim().to_string();
         let Some(section) = header.strip_prefix('$') else {
-            return Err(r.err(format!("expected a section such as $MeshFormat, found '{}'", header.chars().take(40).collect::<String>())));
+            return Err(r.err(format!(
+                "expected a section such as $MeshFormat, found '{}'",
+                header.chars().take(40).collect::<String>()
+            )));
         };
         if section != "MeshFormat" && !seen_format {
             return Err(r.err("the file does not start with $MeshFormat: not a gmsh MSH file"));
@@ -217,7 +236,9 @@ pub fn read(bytes: &[u8]) -> Result<GmshMesh, String> {
                 let file_type = r.ascii_int()?;
                 let data_size = r.ascii_int()?;
                 if !version.starts_with("4.1") {
-                    return Err(r.err(format!("MSH version {version}: only 4.1 is read (gmsh: -format msh41, or Mesh.MshFileVersion = 4.1)")));
+                    return Err(r.err(format!(
+                        "MSH version {version}: only 4.1 is read (gmsh: -format msh41, or Mesh.MshFileVersion = 4.1)"
+                    )));
                 }
                 if data_size != 8 {
                     return Err(r.err(format!("data size {data_size}: only 8-byte size_t is read")));
@@ -240,7 +261,8 @@ pub fn read(bytes: &[u8]) -> Result<GmshMesh, String> {
             "PhysicalNames" => {
                 // Always ASCII: `dim tag "name"` per line.
                 r.skip_space();
-                let n: usize = r.rest_of_line()?.trim().parse().map_err(|_| r.err("expected the number of physical names"))?;
+                let n: usize =
+                    r.rest_of_line()?.trim().parse().map_err(|_| r.err("expected the number of physical names"))?;
                 for _ in 0..n {
                     r.skip_space();
                     let line = r.rest_of_line()?;
@@ -301,7 +323,8 @@ pub fn read(bytes: &[u8]) -> Result<GmshMesh, String> {
                 for _ in 0..blocks {
                     let (dim, tag, ty) = (r.int()?, r.int()?, r.int()?);
                     let n = r.count("numElementsInBlock", 8)?;
-                    let nn = nodes_of(ty).ok_or_else(|| r.err(format!("element type {ty} is not read (quadrilaterals are type 3)")))?;
+                    let nn = nodes_of(ty)
+                        .ok_or_else(|| r.err(format!("element type {ty} is not read (quadrilaterals are type 3)")))?;
                     let mut etags = Vec::with_capacity(n);
                     let mut conn = Vec::with_capacity(n);
                     for _ in 0..n {
@@ -316,7 +339,10 @@ pub fn read(bytes: &[u8]) -> Result<GmshMesh, String> {
                 // Skip an unknown section (post-processing data, periodic links, …).
                 let marker = format!("$End{other}");
                 let rest = &bytes[r.pos..];
-                let at = rest.windows(marker.len()).position(|w| w == marker.as_bytes()).ok_or_else(|| r.err(format!("${other} has no {marker}")))?;
+                let at = rest
+                    .windows(marker.len())
+                    .position(|w| w == marker.as_bytes())
+                    .ok_or_else(|| r.err(format!("${other} has no {marker}")))?;
                 r.pos += at;
                 r.rest_of_line()?;
             }
@@ -332,9 +358,18 @@ pub fn read(bytes: &[u8]) -> Result<GmshMesh, String> {
     if index.len() != node_tags.len() {
         return Err("two nodes have the same tag".into());
     }
-    let lookup = |t: u64, e: u64| index.get(&t).copied().ok_or_else(|| format!("element {e} refers to node {t}, which $Nodes does not define"));
+    let lookup = |t: u64, e: u64| {
+        index.get(&t).copied().ok_or_else(|| format!("element {e} refers to node {t}, which $Nodes does not define"))
+    };
     let entities = entities.unwrap_or_default();
-    let group_names = |dim: i64, tag: i64| -> Vec<String> { entities.get(&(dim, tag)).into_iter().flatten().map(|&p| names.get(&(dim, p)).cloned().unwrap_or_else(|| p.to_string())).collect() };
+    let group_names = |dim: i64, tag: i64| -> Vec<String> {
+        entities
+            .get(&(dim, tag))
+            .into_iter()
+            .flatten()
+            .map(|&p| names.get(&(dim, p)).cloned().unwrap_or_else(|| p.to_string()))
+            .collect()
+    };
     let mut quads = Vec::new();
     let mut quad_tags = Vec::new();
     let mut groups: BTreeMap<String, BTreeSet<usize>> = BTreeMap::new();
@@ -379,7 +414,13 @@ pub fn read(bytes: &[u8]) -> Result<GmshMesh, String> {
         return Err(format!("node {} (and {} more) belongs to no quadrilateral: remove unconnected nodes (gmsh: Mesh.SaveAll = 0, or Coherence Mesh)", node_tags[i], k - 1));
     }
     check_orientation(&quads, &quad_tags)?;
-    Ok(GmshMesh { nodes, node_tags, quads, quad_tags, groups: groups.into_iter().map(|(k, v)| (k, v.into_iter().collect())).collect() })
+    Ok(GmshMesh {
+        nodes,
+        node_tags,
+        quads,
+        quad_tags,
+        groups: groups.into_iter().map(|(k, v)| (k, v.into_iter().collect())).collect(),
+    })
 }
 
 /// Neighbouring quadrilaterals must run along their shared edge in opposite directions, so that
@@ -504,11 +545,20 @@ mod tests {
             (String::new(), "empty"),
             ("hello".into(), "expected a section"),
             (SMALL.replace("4.1 0 8", "2.2 0 8"), "only 4.1"),
-            (SMALL.replace("2 9 3 2\n", "2 9 2 2\n").replace("3 1 2 5 4\n4 2 3 6 5\n", "3 1 2 5\n4 2 3 6\n"), "triangles"),
+            (
+                SMALL.replace("2 9 3 2\n", "2 9 2 2\n").replace("3 1 2 5 4\n4 2 3 6 5\n", "3 1 2 5\n4 2 3 6\n"),
+                "triangles",
+            ),
             (SMALL.replace("4 2 3 6 5", "4 2 3 6 9"), "which $Nodes does not define"),
             (SMALL.replace("4 2 3 6 5", "4 5 6 3 2"), "oriented oppositely"),
             (SMALL.replace("$EndNodes", "$EndNode"), "expected $EndNodes"),
-            (SMALL.replace("2 6 1 6", "2 7 1 7").replace("2 9 0 5\n2\n3\n4\n5\n6\n", "2 9 0 6\n2\n3\n4\n5\n6\n8\n").replace("2 1 0\n$EndNodes", "2 1 0\n5 5 0\n$EndNodes"), "belongs to no quadrilateral"),
+            (
+                SMALL
+                    .replace("2 6 1 6", "2 7 1 7")
+                    .replace("2 9 0 5\n2\n3\n4\n5\n6\n", "2 9 0 6\n2\n3\n4\n5\n6\n8\n")
+                    .replace("2 1 0\n$EndNodes", "2 1 0\n5 5 0\n$EndNodes"),
+                "belongs to no quadrilateral",
+            ),
             (SMALL.replace("2 9 0 5", "2 9 0 999999999999"), "more than the rest of the file"),
             (SMALL.replace("1 0 0\n2 0 0", "1 0 0\nnan 0 0"), "non-finite"),
             (SMALL.replace("2 9 3 2", "2 9 99 2"), "type 99"),

@@ -23,7 +23,10 @@ impl Mesh {
         for (e, conn) in elements.iter().enumerate() {
             for &n in conn {
                 if n >= nodes.len() {
-                    return Err(ModelError::InvalidMesh(format!("element {e} refers to node {n}, mesh has {}", nodes.len())));
+                    return Err(ModelError::InvalidMesh(format!(
+                        "element {e} refers to node {n}, mesh has {}",
+                        nodes.len()
+                    )));
                 }
             }
         }

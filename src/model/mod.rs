@@ -68,7 +68,14 @@ impl ModelBuilder {
     pub fn new(mesh: Mesh, section: ShellSection) -> ModelBuilder {
         let n = mesh.n_nodes();
         let triads = mesh.directors.iter().map(|&d| Triad::from_director(d)).collect();
-        ModelBuilder { mesh, section, kinds: vec![[Dof::Free(0); DOFS_PER_NODE]; n], loads: Loads::default(), triads, formulation: Default::default() }
+        ModelBuilder {
+            mesh,
+            section,
+            kinds: vec![[Dof::Free(0); DOFS_PER_NODE]; n],
+            loads: Loads::default(),
+            triads,
+            formulation: Default::default(),
+        }
     }
 
     /// Choose the element formulation (MITC4 unless set).
@@ -84,7 +91,10 @@ impl ModelBuilder {
 
     fn check_node(&self, node: usize) -> Result<(), ModelError> {
         if node >= self.mesh.n_nodes() {
-            return Err(ModelError::InvalidBoundary(format!("node {node} does not exist (mesh has {})", self.mesh.n_nodes())));
+            return Err(ModelError::InvalidBoundary(format!(
+                "node {node} does not exist (mesh has {})",
+                self.mesh.n_nodes()
+            )));
         }
         Ok(())
     }
@@ -141,9 +151,9 @@ impl ModelBuilder {
     pub fn symmetry(&mut self, node: usize, plane_normal: V3) -> Result<&mut Self, ModelError> {
         self.check_node(node)?;
         let n = crate::vec3::normalize(plane_normal);
-        let axis_dof = (0..3).find(|&i| (n[i].abs() - 1.0).abs() < 1e-12).ok_or_else(|| {
-            ModelError::InvalidBoundary(format!("symmetry plane normal {n:?} must be a global axis"))
-        })?;
+        let axis_dof = (0..3)
+            .find(|&i| (n[i].abs() - 1.0).abs() < 1e-12)
+            .ok_or_else(|| ModelError::InvalidBoundary(format!("symmetry plane normal {n:?} must be a global axis")))?;
         self.fix(node, &[axis_dof])?;
         let tangent = cross(self.triads[node].v3, n);
         if norm(tangent) < 1e-9 {
@@ -188,9 +198,16 @@ impl ModelBuilder {
             .map(|(e, conn)| {
                 let x = conn.map(|n| self.mesh.nodes[n]);
                 let d = conn.map(|n| self.mesh.directors[n]);
-                Mitc4::new(*conn, x, d, &self.section, self.formulation).map_err(|reason| ModelError::DegenerateElement { element: e, reason })
+                Mitc4::new(*conn, x, d, &self.section, self.formulation)
+                    .map_err(|reason| ModelError::DegenerateElement { element: e, reason })
             })
             .collect::<Result<Vec<_>, _>>()?;
-        Ok(Model { dofs: DofMap::number(self.kinds), mesh: self.mesh, section: self.section, loads: self.loads, elements })
+        Ok(Model {
+            dofs: DofMap::number(self.kinds),
+            mesh: self.mesh,
+            section: self.section,
+            loads: self.loads,
+            elements,
+        })
     }
 }

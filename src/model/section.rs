@@ -51,7 +51,10 @@ impl ShellSection {
             return Err(ModelError::InvalidSection(format!("thickness = {thickness} mm must be finite and > 0")));
         }
         if !(material.density.is_finite() && material.density >= 0.0) {
-            return Err(ModelError::InvalidSection(format!("density = {} t/mm^3 must be finite and >= 0", material.density)));
+            return Err(ModelError::InvalidSection(format!(
+                "density = {} t/mm^3 must be finite and >= 0",
+                material.density
+            )));
         }
         Ok(ShellSection { material, thickness, shear_factor: 5.0 / 6.0, element: Default::default() })
     }

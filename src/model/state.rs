@@ -61,7 +61,14 @@ impl State {
     /// `apply_increment` and, in the same pass over the nodes (on the workers, pieces of
     /// `NODE_PIECE` nodes), Δu added to `accumulated` (free DOFs) and the sums of the
     /// displacement measure U and the finiteness check, so a DR step reads its vectors once.
-    pub fn advance(&mut self, model: &Model, du: &[f64], step: f64, accumulated: Option<&mut [f64]>, workers: &Workers) -> Advance {
+    pub fn advance(
+        &mut self,
+        model: &Model,
+        du: &[f64],
+        step: f64,
+        accumulated: Option<&mut [f64]>,
+        workers: &Workers,
+    ) -> Advance {
         struct Piece<'a> {
             nodes: std::ops::Range<usize>,
             displacement: &'a mut [V3],

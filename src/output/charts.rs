@@ -69,7 +69,8 @@ fn tick(v: f64, log: bool) -> String {
 /// Draw a line chart to a PNG file. Points that cannot be drawn (non-finite, or ≤ 0 on a log
 /// axis) are left out.
 pub fn line_chart(path: &Path, axes: &Axes, series: &[Series]) -> Result<(), OutputError> {
-    let ok = |p: &(f64, f64)| p.0.is_finite() && p.1.is_finite() && (!axes.log_x || p.0 > 0.0) && (!axes.log_y || p.1 > 0.0);
+    let ok =
+        |p: &(f64, f64)| p.0.is_finite() && p.1.is_finite() && (!axes.log_x || p.0 > 0.0) && (!axes.log_y || p.1 > 0.0);
     let all = || series.iter().flat_map(|s| s.points.iter().copied().filter(ok));
     let (Some(xr), Some(yr)) = (range(all().map(|p| p.0), axes.log_x), range(all().map(|p| p.1), axes.log_y)) else {
         return Ok(()); // nothing to draw
@@ -101,27 +102,43 @@ pub fn line_chart(path: &Path, axes: &Axes, series: &[Series]) -> Result<(), Out
                         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
                 }
                 if s.markers {
-                    let series = chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled()))).map_err(|e| enc(path, e))?;
+                    let series = chart
+                        .draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled())))
+                        .map_err(|e| enc(path, e))?;
                     if !s.line {
                         series.label(s.label.clone()).legend(move |(x, y)| Circle::new((x + 10, y), 4, color.filled()));
                     }
                 }
             }
-            chart.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK).draw().map_err(|e| enc(path, e))?;
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .draw()
+                .map_err(|e| enc(path, e))?;
         }};
     }
     match (axes.log_x, axes.log_y) {
         (false, false) => draw!(b.build_cartesian_2d(xr.0..xr.1, yr.0..yr.1).map_err(|e| enc(path, e))?),
         (true, false) => draw!(b.build_cartesian_2d((xr.0..xr.1).log_scale(), yr.0..yr.1).map_err(|e| enc(path, e))?),
         (false, true) => draw!(b.build_cartesian_2d(xr.0..xr.1, (yr.0..yr.1).log_scale()).map_err(|e| enc(path, e))?),
-        (true, true) => draw!(b.build_cartesian_2d((xr.0..xr.1).log_scale(), (yr.0..yr.1).log_scale()).map_err(|e| enc(path, e))?),
+        (true, true) => {
+            draw!(b.build_cartesian_2d((xr.0..xr.1).log_scale(), (yr.0..yr.1).log_scale()).map_err(|e| enc(path, e))?)
+        }
     }
     root.present().map_err(|e| enc(path, e))
 }
 
 /// Colour map of a nodal value over quadrilaterals in the x–y plane (each element filled with
 /// the mean of its corners), with a colour bar; symmetric about zero.
-pub fn colour_map(path: &Path, title: &str, unit: &str, xy: &[(f64, f64)], quads: &[[usize; 4]], value: &[f64]) -> Result<(), OutputError> {
+pub fn colour_map(
+    path: &Path,
+    title: &str,
+    unit: &str,
+    xy: &[(f64, f64)],
+    quads: &[[usize; 4]],
+    value: &[f64],
+) -> Result<(), OutputError> {
     let (Some(xr), Some(yr)) = (range(xy.iter().map(|p| p.0), false), range(xy.iter().map(|p| p.1), false)) else {
         return Ok(());
     };

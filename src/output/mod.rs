@@ -38,13 +38,16 @@ pub fn temporary_path(path: &Path) -> PathBuf {
 
 /// True for the name of a temporary file of `temporary_path` (a killed run's leftover).
 pub fn is_temporary(name: &str) -> bool {
-    name.starts_with('.') && name.rsplit_once(".tmp-").is_some_and(|(_, pid)| !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit()))
+    name.starts_with('.')
+        && name.rsplit_once(".tmp-").is_some_and(|(_, pid)| !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit()))
 }
 
 /// Write a file atomically: `write` fills the temporary path, which is then renamed.
 pub fn atomic_write(path: &Path, write: impl FnOnce(&Path) -> Result<(), OutputError>) -> Result<(), OutputError> {
     let tmp = temporary_path(path);
-    let result = write(&tmp).and_then(|()| std::fs::rename(&tmp, path).map_err(|e| OutputError::Io { path: path.to_path_buf(), message: e.to_string() }));
+    let result = write(&tmp).and_then(|()| {
+        std::fs::rename(&tmp, path).map_err(|e| OutputError::Io { path: path.to_path_buf(), message: e.to_string() })
+    });
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }
@@ -53,5 +56,7 @@ pub fn atomic_write(path: &Path, write: impl FnOnce(&Path) -> Result<(), OutputE
 
 /// Write text atomically.
 pub fn atomic_write_text(path: &Path, text: &str) -> Result<(), OutputError> {
-    atomic_write(path, |tmp| std::fs::write(tmp, text).map_err(|e| OutputError::Io { path: tmp.to_path_buf(), message: e.to_string() }))
+    atomic_write(path, |tmp| {
+        std::fs::write(tmp, text).map_err(|e| OutputError::Io { path: tmp.to_path_buf(), message: e.to_string() })
+    })
 }

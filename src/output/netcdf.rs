@@ -14,7 +14,13 @@ fn enc(path: &Path, e: impl std::fmt::Debug) -> OutputError {
 }
 
 /// Write the final state of a case.
-pub fn write_fields(path: &Path, model: &Model, state: &State, stresses: &[ElementStress], attributes: &[(&str, String)]) -> Result<(), OutputError> {
+pub fn write_fields(
+    path: &Path,
+    model: &Model,
+    state: &State,
+    stresses: &[ElementStress],
+    attributes: &[(&str, String)],
+) -> Result<(), OutputError> {
     let nn = model.mesh.n_nodes();
     let ne = model.elements.len();
     let mut ds = DataSet::new();
@@ -41,8 +47,15 @@ pub fn write_fields(path: &Path, model: &Model, state: &State, stresses: &[Eleme
     d(ds.add_var_attr_string("director", "long_name", "current unit shell director (x, y, z)"))?;
     d(ds.add_var_i32("connectivity", &["element", "corner"]))?;
     d(ds.add_var_attr_string("connectivity", "units", "1"))?;
-    d(ds.add_var_attr_string("connectivity", "long_name", "0-based node indices, counter-clockwise about the director"))?;
-    for (name, long) in [("sigma_1", "larger principal membrane stress (2nd Piola-Kirchhoff, element mean)"), ("sigma_2", "smaller principal membrane stress (2nd Piola-Kirchhoff, element mean)")] {
+    d(ds.add_var_attr_string(
+        "connectivity",
+        "long_name",
+        "0-based node indices, counter-clockwise about the director",
+    ))?;
+    for (name, long) in [
+        ("sigma_1", "larger principal membrane stress (2nd Piola-Kirchhoff, element mean)"),
+        ("sigma_2", "smaller principal membrane stress (2nd Piola-Kirchhoff, element mean)"),
+    ] {
         d(ds.add_var_f64(name, &["element"]))?;
         d(ds.add_var_attr_string(name, "units", "MPa"))?;
         d(ds.add_var_attr_string(name, "long_name", long))?;
@@ -52,7 +65,11 @@ pub fn write_fields(path: &Path, model: &Model, state: &State, stresses: &[Eleme
     d(ds.add_var_attr_string("membrane_state", "long_name", "0 taut (sigma_2 > 0), 1 wrinkled (sigma_2 <= 0 < sigma_1), 2 slack (sigma_1 <= 0); membrane_tf: by the tension-field law's strain criterion"))?;
     d(ds.add_var_f64("wrinkle_direction", &["element"]))?;
     d(ds.add_var_attr_string("wrinkle_direction", "units", "degree"))?;
-    d(ds.add_var_attr_string("wrinkle_direction", "long_name", "direction of sigma_1 (the tension lines, along which wrinkles run) from the x axis, in (-90, 90]"))?;
+    d(ds.add_var_attr_string(
+        "wrinkle_direction",
+        "long_name",
+        "direction of sigma_1 (the tension lines, along which wrinkles run) from the x axis, in (-90, 90]",
+    ))?;
     d(ds.add_global_attr_string("Conventions", "CF-1.8"))?;
     d(ds.add_global_attr_string("title", "wrinkle: final state of one case"))?;
     d(ds.add_global_attr_string("source", format!("wrinkle {}", env!("CARGO_PKG_VERSION"))))?;
@@ -63,9 +80,15 @@ pub fn write_fields(path: &Path, model: &Model, state: &State, stresses: &[Eleme
     let disp = |k: usize| -> Vec<f64> { state.displacement.iter().map(|u| u[k]).collect() };
     let director: Vec<f64> = state.triads.iter().flat_map(|t| t.v3).collect();
     let conn: Vec<i32> = model.elements.iter().flat_map(|e| e.nodes.map(|n| n as i32)).collect();
-    let (s1, s2): (Vec<f64>, Vec<f64>) = if stresses.len() == ne { stresses.iter().map(|s| (s.sigma_1, s.sigma_2)).unzip() } else { (vec![f64::NAN; ne], vec![f64::NAN; ne]) };
-    let direction: Vec<f64> = if stresses.len() == ne { stresses.iter().map(|s| s.direction_deg).collect() } else { vec![f64::NAN; ne] };
-    let st: Vec<i32> = if stresses.len() == ne { stresses.iter().map(|s| s.state as i32).collect() } else { vec![-1; ne] };
+    let (s1, s2): (Vec<f64>, Vec<f64>) = if stresses.len() == ne {
+        stresses.iter().map(|s| (s.sigma_1, s.sigma_2)).unzip()
+    } else {
+        (vec![f64::NAN; ne], vec![f64::NAN; ne])
+    };
+    let direction: Vec<f64> =
+        if stresses.len() == ne { stresses.iter().map(|s| s.direction_deg).collect() } else { vec![f64::NAN; ne] };
+    let st: Vec<i32> =
+        if stresses.len() == ne { stresses.iter().map(|s| s.state as i32).collect() } else { vec![-1; ne] };
     atomic_write(path, |tmp| {
         let mut w = FileWriter::open(tmp).map_err(|e| enc(tmp, e))?;
         w.set_def(&ds, Version::Offset64Bit, 0).map_err(|e| enc(tmp, e))?;
@@ -116,13 +139,18 @@ pub fn read_fields(path: &Path) -> Result<Fields, OutputError> {
     let (ux, uy, uz) = (f64s("u_x")?, f64s("u_y")?, f64s("u_z")?);
     let (sigma_1, sigma_2) = (f64s("sigma_1")?, f64s("sigma_2")?);
     let wrinkle_direction = f64s("wrinkle_direction").unwrap_or_else(|_| vec![f64::NAN; sigma_1.len()]);
-    let mut i32s = |name: &str| -> Result<Vec<i32>, OutputError> { r.read_var(name).map_err(|e| enc(path, e))?.get_i32_into().map_err(|_| enc(path, format!("{name} is not i32"))) };
+    let mut i32s = |name: &str| -> Result<Vec<i32>, OutputError> {
+        r.read_var(name).map_err(|e| enc(path, e))?.get_i32_into().map_err(|_| enc(path, format!("{name} is not i32")))
+    };
     let conn = i32s("connectivity")?;
     let membrane_state = i32s("membrane_state")?;
     Ok(Fields {
         x: (0..x.len()).map(|i| [x[i], y[i], z[i]]).collect(),
         u: (0..ux.len()).map(|i| [ux[i], uy[i], uz[i]]).collect(),
-        connectivity: conn.chunks_exact(4).map(|c| [c[0] as usize, c[1] as usize, c[2] as usize, c[3] as usize]).collect(),
+        connectivity: conn
+            .chunks_exact(4)
+            .map(|c| [c[0] as usize, c[1] as usize, c[2] as usize, c[3] as usize])
+            .collect(),
         sigma_1,
         sigma_2,
         wrinkle_direction,
@@ -171,7 +199,13 @@ impl Fields {
     pub fn of(model: &Model, state: &State, stresses: &[ElementStress]) -> Fields {
         let ne = model.elements.len();
         let have = stresses.len() == ne;
-        let per = |g: &dyn Fn(&ElementStress) -> f64| -> Vec<f64> { if have { stresses.iter().map(g).collect() } else { vec![f64::NAN; ne] } };
+        let per = |g: &dyn Fn(&ElementStress) -> f64| -> Vec<f64> {
+            if have {
+                stresses.iter().map(g).collect()
+            } else {
+                vec![f64::NAN; ne]
+            }
+        };
         Fields {
             x: model.mesh.nodes.clone(),
             u: state.displacement.clone(),
@@ -188,18 +222,31 @@ impl Fields {
 /// the reference x, y and the connectivity once, z, u and the element fields per case, and
 /// `columns` along `case`. The cases' field files are read one at a time through `load`, so
 /// memory holds one case.
-pub fn write_ensemble(path: &Path, columns: &[CaseColumn], cases: usize, load: impl FnMut(usize) -> Result<Fields, OutputError>) -> Result<(), OutputError> {
+pub fn write_ensemble(
+    path: &Path,
+    columns: &[CaseColumn],
+    cases: usize,
+    load: impl FnMut(usize) -> Result<Fields, OutputError>,
+) -> Result<(), OutputError> {
     write_records(path, ("case", "final states of the cases of one mesh"), columns, cases, load)
 }
 
 /// The levels of one case's load path in one file (`fields/<case_id>.path.nc`): as
 /// `write_ensemble`, with record dimension `level`.
 pub fn write_path(path: &Path, columns: &[CaseColumn], levels: &[Fields]) -> Result<(), OutputError> {
-    write_records(path, ("level", "the states of one case along its load path"), columns, levels.len(), |i| Ok(levels[i].clone()))
+    write_records(path, ("level", "the states of one case along its load path"), columns, levels.len(), |i| {
+        Ok(levels[i].clone())
+    })
 }
 
 /// Records of fields on one mesh: `record` names the record dimension and the title.
-fn write_records(path: &Path, (record, title): (&str, &str), columns: &[CaseColumn], cases: usize, mut load: impl FnMut(usize) -> Result<Fields, OutputError>) -> Result<(), OutputError> {
+fn write_records(
+    path: &Path,
+    (record, title): (&str, &str),
+    columns: &[CaseColumn],
+    cases: usize,
+    mut load: impl FnMut(usize) -> Result<Fields, OutputError>,
+) -> Result<(), OutputError> {
     let first = load(0)?;
     let (nn, ne) = (first.x.len(), first.connectivity.len());
     let nchar = columns
@@ -227,7 +274,11 @@ fn write_records(path: &Path, (record, title): (&str, &str), columns: &[CaseColu
         d(ds.add_var_attr_string(name, "long_name", long))?;
     }
     d(ds.add_var_i32("connectivity", &["element", "corner"]))?;
-    d(ds.add_var_attr_string("connectivity", "long_name", "0-based node indices, counter-clockwise about the director"))?;
+    d(ds.add_var_attr_string(
+        "connectivity",
+        "long_name",
+        "0-based node indices, counter-clockwise about the director",
+    ))?;
     let node_vars = [
         ("z", "mm", "reference z coordinate (imperfection included)"),
         ("u_x", "mm", "displacement along x"),
@@ -285,9 +336,17 @@ fn write_records(path: &Path, (record, title): (&str, &str), columns: &[CaseColu
                 None => load(i)?,
             };
             if f.x.len() != nn || f.connectivity.len() != ne {
-                return Err(enc(tmp, format!("case {i} has {} nodes and {} elements, the first {nn} and {ne}: one file holds one mesh", f.x.len(), f.connectivity.len())));
+                return Err(enc(
+                    tmp,
+                    format!(
+                        "case {i} has {} nodes and {} elements, the first {nn} and {ne}: one file holds one mesh",
+                        f.x.len(),
+                        f.connectivity.len()
+                    ),
+                ));
             }
-            let rec = |w: &mut FileWriter, name: &str, v: &[f64]| w.write_record_f64(name, i, v).map_err(|e| enc(tmp, e));
+            let rec =
+                |w: &mut FileWriter, name: &str, v: &[f64]| w.write_record_f64(name, i, v).map_err(|e| enc(tmp, e));
             rec(&mut w, "z", &f.x.iter().map(|p| p[2]).collect::<Vec<_>>())?;
             for (k, name) in ["u_x", "u_y", "u_z"].iter().enumerate() {
                 rec(&mut w, name, &f.u.iter().map(|u| u[k]).collect::<Vec<_>>())?;

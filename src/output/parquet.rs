@@ -43,10 +43,46 @@ pub fn frame(records: &[Record]) -> PolarsResult<DataFrame> {
         let at = |r: &Record| r.get(j).filter(|(n, _)| n == name).map(|(_, c)| c.clone());
         let missing = || PolarsError::ColumnNotFound(format!("column {name} missing from a record").into());
         let col = match cell {
-            Cell::F64(_) => Column::new(name.into(), records.iter().map(|r| match at(r) { Some(Cell::F64(v)) => Ok(v), _ => Err(missing()) }).collect::<PolarsResult<Vec<_>>>()?),
-            Cell::U64(_) => Column::new(name.into(), records.iter().map(|r| match at(r) { Some(Cell::U64(v)) => Ok(v), _ => Err(missing()) }).collect::<PolarsResult<Vec<_>>>()?),
-            Cell::Bool(_) => Column::new(name.into(), records.iter().map(|r| match at(r) { Some(Cell::Bool(v)) => Ok(v), _ => Err(missing()) }).collect::<PolarsResult<Vec<_>>>()?),
-            Cell::Str(_) => Column::new(name.into(), records.iter().map(|r| match at(r) { Some(Cell::Str(v)) => Ok(v), _ => Err(missing()) }).collect::<PolarsResult<Vec<_>>>()?),
+            Cell::F64(_) => Column::new(
+                name.into(),
+                records
+                    .iter()
+                    .map(|r| match at(r) {
+                        Some(Cell::F64(v)) => Ok(v),
+                        _ => Err(missing()),
+                    })
+                    .collect::<PolarsResult<Vec<_>>>()?,
+            ),
+            Cell::U64(_) => Column::new(
+                name.into(),
+                records
+                    .iter()
+                    .map(|r| match at(r) {
+                        Some(Cell::U64(v)) => Ok(v),
+                        _ => Err(missing()),
+                    })
+                    .collect::<PolarsResult<Vec<_>>>()?,
+            ),
+            Cell::Bool(_) => Column::new(
+                name.into(),
+                records
+                    .iter()
+                    .map(|r| match at(r) {
+                        Some(Cell::Bool(v)) => Ok(v),
+                        _ => Err(missing()),
+                    })
+                    .collect::<PolarsResult<Vec<_>>>()?,
+            ),
+            Cell::Str(_) => Column::new(
+                name.into(),
+                records
+                    .iter()
+                    .map(|r| match at(r) {
+                        Some(Cell::Str(v)) => Ok(v),
+                        _ => Err(missing()),
+                    })
+                    .collect::<PolarsResult<Vec<_>>>()?,
+            ),
         };
         cols.push(col);
     }
@@ -89,15 +125,20 @@ pub fn history_frame(rows: &[HistoryRecord]) -> PolarsResult<DataFrame> {
 /// Write a frame to Parquet atomically.
 pub fn write(path: &Path, df: &mut DataFrame) -> Result<(), OutputError> {
     atomic_write(path, |tmp| {
-        let mut file = std::fs::File::create(tmp).map_err(|e| OutputError::Io { path: tmp.to_path_buf(), message: e.to_string() })?;
-        ParquetWriter::new(&mut file).with_compression(ParquetCompression::Zstd(None)).finish(df).map_err(|e| encode_err(tmp, e))?;
+        let mut file = std::fs::File::create(tmp)
+            .map_err(|e| OutputError::Io { path: tmp.to_path_buf(), message: e.to_string() })?;
+        ParquetWriter::new(&mut file)
+            .with_compression(ParquetCompression::Zstd(None))
+            .finish(df)
+            .map_err(|e| encode_err(tmp, e))?;
         file.sync_all().map_err(|e| OutputError::Io { path: tmp.to_path_buf(), message: e.to_string() })
     })
 }
 
 /// Read a Parquet file.
 pub fn read(path: &Path) -> Result<DataFrame, OutputError> {
-    let file = std::fs::File::open(path).map_err(|e| OutputError::Io { path: path.to_path_buf(), message: e.to_string() })?;
+    let file =
+        std::fs::File::open(path).map_err(|e| OutputError::Io { path: path.to_path_buf(), message: e.to_string() })?;
     ParquetReader::new(file).finish().map_err(|e| encode_err(path, e))
 }
 

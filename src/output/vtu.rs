@@ -32,7 +32,11 @@ fn array(out: &mut String, ty: &str, name: &str, components: usize, values: impl
 
 /// Floats in shortest round-trip form; NaN as VTK reads it.
 fn f(x: f64) -> String {
-    if x.is_finite() { format!("{x:?}") } else { "nan".into() }
+    if x.is_finite() {
+        format!("{x:?}")
+    } else {
+        "nan".into()
+    }
 }
 
 /// Write the final state of a case.
@@ -47,10 +51,22 @@ pub fn write_case(path: &Path, model: &Model, state: &State, stresses: &[Element
     array(&mut s, "Float64", "director", 3, state.triads.iter().flat_map(|t| t.v3).map(f));
     s.push_str("      </PointData>\n      <CellData Scalars=\"membrane_state\">\n");
     let have = stresses.len() == ne;
-    let cell = |g: &dyn Fn(&ElementStress) -> f64| -> Vec<String> { if have { stresses.iter().map(|e| f(g(e))).collect() } else { vec!["nan".into(); ne] } };
+    let cell = |g: &dyn Fn(&ElementStress) -> f64| -> Vec<String> {
+        if have {
+            stresses.iter().map(|e| f(g(e))).collect()
+        } else {
+            vec!["nan".into(); ne]
+        }
+    };
     array(&mut s, "Float64", "sigma_1", 1, cell(&|e| e.sigma_1).into_iter());
     array(&mut s, "Float64", "sigma_2", 1, cell(&|e| e.sigma_2).into_iter());
-    array(&mut s, "Int32", "membrane_state", 1, (0..ne).map(|i| if have { (stresses[i].state as i32).to_string() } else { "-1".into() }));
+    array(
+        &mut s,
+        "Int32",
+        "membrane_state",
+        1,
+        (0..ne).map(|i| if have { (stresses[i].state as i32).to_string() } else { "-1".into() }),
+    );
     array(&mut s, "Float64", "wrinkle_direction", 1, cell(&|e| e.direction_deg).into_iter());
     s.push_str("      </CellData>\n      <Points>\n");
     array(&mut s, "Float64", "reference", 3, model.mesh.nodes.iter().flat_map(|x| *x).map(f));
@@ -64,7 +80,13 @@ pub fn write_case(path: &Path, model: &Model, state: &State, stresses: &[Element
 
 /// Write `cases.pvd`: the files `vtu/<id>.vtu` of `ids` that exist, in order, as one series.
 pub fn write_collection(out: &Path, ids: &[String]) -> Result<(), OutputError> {
-    let present: Vec<(f64, String, String)> = ids.iter().map(|id| (format!("vtu/{id}.vtu"), id)).filter(|(rel, _)| out.join(rel).is_file()).enumerate().map(|(k, (rel, id))| (k as f64, rel, id.clone())).collect();
+    let present: Vec<(f64, String, String)> = ids
+        .iter()
+        .map(|id| (format!("vtu/{id}.vtu"), id))
+        .filter(|(rel, _)| out.join(rel).is_file())
+        .enumerate()
+        .map(|(k, (rel, id))| (k as f64, rel, id.clone()))
+        .collect();
     write_pvd(&out.join("cases.pvd"), &present)
 }
 

@@ -40,7 +40,11 @@ pub struct Centre {
 
 /// Element centroids (reference, x and y).
 fn centroids(model: &Model) -> Vec<[f64; 2]> {
-    model.elements.iter().map(|e| [0, 1].map(|i| 0.25 * e.nodes.iter().map(|&n| model.mesh.nodes[n][i]).sum::<f64>())).collect()
+    model
+        .elements
+        .iter()
+        .map(|e| [0, 1].map(|i| 0.25 * e.nodes.iter().map(|&n| model.mesh.nodes[n][i]).sum::<f64>()))
+        .collect()
 }
 
 /// The state at the centre (`centre`, mm) of a sheet with shorter side `side` (mm); None when
@@ -128,7 +132,14 @@ pub struct Estimates {
 /// Estimates from the bending stiffness B (N·mm), the tension N (N/mm), the line length ℓ
 /// (mm), the wrinkling strain ε_c, the wrinkle direction θ and the section line's direction φ
 /// (degrees); None unless N > 0 and ℓ > 0.
-pub fn estimates(bending_stiffness: f64, tension: f64, length: f64, wrinkling_strain: f64, theta_deg: f64, line_deg: f64) -> Option<Estimates> {
+pub fn estimates(
+    bending_stiffness: f64,
+    tension: f64,
+    length: f64,
+    wrinkling_strain: f64,
+    theta_deg: f64,
+    line_deg: f64,
+) -> Option<Estimates> {
     if !(tension > 0.0 && length > 0.0 && bending_stiffness > 0.0) {
         return None;
     }
@@ -146,7 +157,15 @@ mod tests {
     use super::*;
 
     fn wrinkled(direction_deg: f64) -> ElementStress {
-        ElementStress { sigma_1: 1.0, sigma_2: 0.0, state: MembraneState::Wrinkled, area: 1.0, stress: [0.5, 0.5, 0.5], direction_deg, wrinkling_strain: 0.0 }
+        ElementStress {
+            sigma_1: 1.0,
+            sigma_2: 0.0,
+            state: MembraneState::Wrinkled,
+            area: 1.0,
+            stress: [0.5, 0.5, 0.5],
+            direction_deg,
+            wrinkling_strain: 0.0,
+        }
     }
 
     #[test]

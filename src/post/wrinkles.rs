@@ -274,7 +274,9 @@ pub struct CentralCrests {
 
 /// The central-half crests of a profile (`prominent_crests` with a 5 % prominence).
 pub fn central_crests(profile: &[(f64, f64)]) -> CentralCrests {
-    let (Some(first), Some(last)) = (profile.first(), profile.last()) else { return CentralCrests { count: 0, spacing: None, amplitude: None } };
+    let (Some(first), Some(last)) = (profile.first(), profile.last()) else {
+        return CentralCrests { count: 0, spacing: None, amplitude: None };
+    };
     let (lo, hi) = (first.0 + 0.25 * (last.0 - first.0), first.0 + 0.75 * (last.0 - first.0));
     let inside = |s: f64| s >= lo && s <= hi;
     let c: Vec<(f64, f64)> = prominent_crests(profile, 0.05).into_iter().filter(|p| inside(p.0)).collect();
@@ -298,7 +300,11 @@ pub fn dominant_wavelength(profile: &[(f64, f64)]) -> Option<f64> {
     }
     let h = (profile[n - 1].0 - profile[0].0) / (n - 1) as f64;
     let mean = profile.iter().map(|p| p.1).sum::<f64>() / n as f64;
-    let x: Vec<f64> = profile.iter().enumerate().map(|(i, p)| (p.1 - mean) * (0.5 - 0.5 * (2.0 * std::f64::consts::PI * i as f64 / (n - 1) as f64).cos())).collect();
+    let x: Vec<f64> = profile
+        .iter()
+        .enumerate()
+        .map(|(i, p)| (p.1 - mean) * (0.5 - 0.5 * (2.0 * std::f64::consts::PI * i as f64 / (n - 1) as f64).cos()))
+        .collect();
     let power = |k: usize| -> f64 {
         let (mut re, mut im) = (0.0, 0.0);
         for (i, v) in x.iter().enumerate() {
@@ -315,7 +321,11 @@ pub fn dominant_wavelength(profile: &[(f64, f64)]) -> Option<f64> {
     }
     let mut shift = 0.0;
     if k + 1 < spectrum.len() {
-        let (a, b, c) = (spectrum[k - 1].max(f64::MIN_POSITIVE).ln(), spectrum[k].ln(), spectrum[k + 1].max(f64::MIN_POSITIVE).ln());
+        let (a, b, c) = (
+            spectrum[k - 1].max(f64::MIN_POSITIVE).ln(),
+            spectrum[k].ln(),
+            spectrum[k + 1].max(f64::MIN_POSITIVE).ln(),
+        );
         let d = a - 2.0 * b + c;
         if d < 0.0 {
             shift = (0.5 * (a - c) / d).clamp(-0.5, 0.5);
@@ -332,7 +342,8 @@ pub fn crest_angle(model: &Model, state: &State, inside: impl Fn([f64; 2]) -> bo
     let (mut jxx, mut jyy, mut jxy) = (0.0, 0.0, 0.0);
     for e in &model.elements {
         let x0 = e.nodes.map(|n| model.mesh.nodes[n]);
-        let c = [0.25 * (x0[0][0] + x0[1][0] + x0[2][0] + x0[3][0]), 0.25 * (x0[0][1] + x0[1][1] + x0[2][1] + x0[3][1])];
+        let c =
+            [0.25 * (x0[0][0] + x0[1][0] + x0[2][0] + x0[3][0]), 0.25 * (x0[0][1] + x0[1][1] + x0[2][1] + x0[3][1])];
         if !inside(c) {
             continue;
         }
@@ -418,10 +429,12 @@ mod tests {
     fn a_sine_profile_gives_its_crests_and_wavelength() {
         // w = sin(2π s/λ) with λ = 50 on [0, 380]: crests at λ/4 + kλ/2 → 15 of them inside.
         let lambda = 50.0;
-        let p: Vec<(f64, f64)> = (0..=760).map(|i| {
-            let s = i as f64 * 0.5;
-            (s, (2.0 * std::f64::consts::PI * s / lambda).sin())
-        }).collect();
+        let p: Vec<(f64, f64)> = (0..=760)
+            .map(|i| {
+                let s = i as f64 * 0.5;
+                (s, (2.0 * std::f64::consts::PI * s / lambda).sin())
+            })
+            .collect();
         let (n, wl) = count_and_wavelength(&p);
         assert_eq!(n, 15);
         assert!((wl.unwrap() - lambda).abs() < 0.5, "{wl:?}");
@@ -431,10 +444,12 @@ mod tests {
     // ripple maximum on the big crest stands above 5 % of max |w|. The prominence rule
     // (`prominent_crests`, `crest_count`) counts one.
     fn rippled_half_wave() -> Vec<(f64, f64)> {
-        (0..=100).map(|i| {
-            let s = i as f64;
-            (s, (s / 100.0 * std::f64::consts::PI).sin() + 0.01 * (s * 3.0).sin())
-        }).collect()
+        (0..=100)
+            .map(|i| {
+                let s = i as f64;
+                (s, (s / 100.0 * std::f64::consts::PI).sin() + 0.01 * (s * 3.0).sin())
+            })
+            .collect()
     }
 
     #[test]
@@ -450,10 +465,12 @@ mod tests {
     fn central_crests_spectrum_and_prominence_of_a_sine() {
         // w = 0.5 + 2 sin(2π s/30) on [0, 380]: in the central half [95, 285] the crests sit at
         // 7.5 + 15 k; spacing (one sign) 30, amplitude 2 about the mean; spectrum peak at 30.
-        let p: Vec<(f64, f64)> = (0..=760).map(|i| {
-            let s = i as f64 * 0.5;
-            (s, 0.5 + 2.0 * (2.0 * std::f64::consts::PI * s / 30.0).sin())
-        }).collect();
+        let p: Vec<(f64, f64)> = (0..=760)
+            .map(|i| {
+                let s = i as f64 * 0.5;
+                (s, 0.5 + 2.0 * (2.0 * std::f64::consts::PI * s / 30.0).sin())
+            })
+            .collect();
         let c = central_crests(&p);
         assert_eq!(c.count, 13, "{c:?}"); // 97.5, 112.5, ..., 277.5
         assert!((c.spacing.unwrap() - 30.0).abs() < 0.01, "{c:?}");

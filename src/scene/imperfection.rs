@@ -141,7 +141,13 @@ pub struct Imperfection {
 
 impl Default for Imperfection {
     fn default() -> Self {
-        Imperfection { amplitude: 0.1, seed: 1, mode: ImperfectionMode::Geometry, kind: ImperfectionKind::Nodal, correlation_length: DEFAULT_CORRELATION_LENGTH }
+        Imperfection {
+            amplitude: 0.1,
+            seed: 1,
+            mode: ImperfectionMode::Geometry,
+            kind: ImperfectionKind::Nodal,
+            correlation_length: DEFAULT_CORRELATION_LENGTH,
+        }
     }
 }
 
@@ -150,7 +156,13 @@ impl Imperfection {
     pub fn from_params(p: &Params) -> Imperfection {
         let mode = ImperfectionMode::from_name(p.text(&MODE)).unwrap_or(ImperfectionMode::Geometry);
         let kind = ImperfectionKind::from_name(p.text(&KIND)).unwrap_or(ImperfectionKind::Nodal);
-        Imperfection { amplitude: p.f64(&AMPLITUDE), seed: p.u64(&SEED), mode, kind, correlation_length: p.f64(&CORRELATION_LENGTH) }
+        Imperfection {
+            amplitude: p.f64(&AMPLITUDE),
+            seed: p.u64(&SEED),
+            mode,
+            kind,
+            correlation_length: p.f64(&CORRELATION_LENGTH),
+        }
     }
 
     /// Offsets (mm) of a mesh's nodes (reference positions, quadrilaterals) for the nodes
@@ -158,7 +170,14 @@ impl Imperfection {
     pub fn offsets(&self, nodes: &[V3], elements: &[[usize; 4]], free: &[bool], thickness: f64) -> Vec<f64> {
         match self.kind {
             ImperfectionKind::Nodal => self.nodal(free, thickness),
-            ImperfectionKind::Field => super::random_field::offsets(nodes, elements, free, self.seed, self.correlation_length, self.amplitude * thickness),
+            ImperfectionKind::Field => super::random_field::offsets(
+                nodes,
+                elements,
+                free,
+                self.seed,
+                self.correlation_length,
+                self.amplitude * thickness,
+            ),
         }
     }
 
@@ -216,10 +235,17 @@ mod tests {
         // 19 x 8 grid is node (2i, 2j) of the 38 x 16 one and (4i, 4j) of the 76 x 32 one; the
         // offsets there agree to round-off. The nodal draw (the control) does not: a field drawn
         // per node would fail here.
-        let field = Imperfection { kind: ImperfectionKind::Field, correlation_length: 20.0, seed: 7, ..Imperfection::default() };
+        let field = Imperfection {
+            kind: ImperfectionKind::Field,
+            correlation_length: 20.0,
+            seed: 7,
+            ..Imperfection::default()
+        };
         let t = 0.025;
         let grids: Vec<_> = [(19, 8), (38, 16), (76, 32)].into_iter().map(|(nx, ny)| (nx, sheet(nx, ny))).collect();
-        let offsets = |imp: &Imperfection, (m, free): &(crate::model::mesh::Mesh, Vec<bool>)| imp.offsets(&m.nodes, &m.elements, free, t);
+        let offsets = |imp: &Imperfection, (m, free): &(crate::model::mesh::Mesh, Vec<bool>)| {
+            imp.offsets(&m.nodes, &m.elements, free, t)
+        };
         let coarse = offsets(&field, &grids[0].1);
         let nodal = Imperfection { kind: ImperfectionKind::Nodal, ..field };
         for (k, (nx, grid)) in grids.iter().enumerate().skip(1) {
@@ -245,7 +271,12 @@ mod tests {
         // A = amplitude x t is the surface's largest value (over a grid of spacing l/16, so the
         // nodes of a fine mesh reach it within 1 %); zero on the held nodes; the taper leaves
         // the first free row at sin^2(pi h/(2 l)) of the scale or less.
-        let imp = Imperfection { kind: ImperfectionKind::Field, correlation_length: 20.0, seed: 3, ..Imperfection::default() };
+        let imp = Imperfection {
+            kind: ImperfectionKind::Field,
+            correlation_length: 20.0,
+            seed: 3,
+            ..Imperfection::default()
+        };
         let (m, free) = sheet(190, 64);
         let w = imp.offsets(&m.nodes, &m.elements, &free, 0.025);
         let a = 0.1 * 0.025;

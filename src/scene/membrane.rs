@@ -64,19 +64,51 @@ pub const KAPTON: Material = Material { youngs_modulus: 3530.0, poisson_ratio: 0
 impl Membrane {
     /// The sheared sheet of the paper (Table 3).
     pub fn shear() -> Membrane {
-        Membrane { loading: Loading::Shear, lx: 380.0, ly: 128.0, thickness: 0.025, material: KAPTON, nx: 95, ny: 32, delta: 3.0, prestrain: 0.0, gravity: 0.0, imperfection: Imperfection::default(), formulation: Default::default(), element: Default::default() }
+        Membrane {
+            loading: Loading::Shear,
+            lx: 380.0,
+            ly: 128.0,
+            thickness: 0.025,
+            material: KAPTON,
+            nx: 95,
+            ny: 32,
+            delta: 3.0,
+            prestrain: 0.0,
+            gravity: 0.0,
+            imperfection: Imperfection::default(),
+            formulation: Default::default(),
+            element: Default::default(),
+        }
     }
 
     /// The stretched sheet of the paper (Table 4).
     pub fn tension() -> Membrane {
-        Membrane { loading: Loading::Tension, lx: 380.0, ly: 200.0, thickness: 0.025, material: KAPTON, nx: 152, ny: 80, delta: 25.0, prestrain: 0.0, gravity: 0.0, imperfection: Imperfection::default(), formulation: Default::default(), element: Default::default() }
+        Membrane {
+            loading: Loading::Tension,
+            lx: 380.0,
+            ly: 200.0,
+            thickness: 0.025,
+            material: KAPTON,
+            nx: 152,
+            ny: 80,
+            delta: 25.0,
+            prestrain: 0.0,
+            gravity: 0.0,
+            imperfection: Imperfection::default(),
+            formulation: Default::default(),
+            element: Default::default(),
+        }
     }
 
     /// The scene's membrane with a case's mesh, section, material, load and imperfection
     /// (None for the toggle).
     pub fn from_params(p: &crate::param::Params) -> Option<Membrane> {
         let base = p.scene.membrane()?;
-        let material = Material { youngs_modulus: p.f64(&super::YOUNGS_MODULUS), poisson_ratio: p.f64(&super::POISSON_RATIO), density: p.f64(&super::DENSITY) };
+        let material = Material {
+            youngs_modulus: p.f64(&super::YOUNGS_MODULUS),
+            poisson_ratio: p.f64(&super::POISSON_RATIO),
+            density: p.f64(&super::DENSITY),
+        };
         Some(Membrane {
             thickness: p.f64(&super::THICKNESS),
             material,
@@ -119,13 +151,21 @@ impl Membrane {
     /// Build the model (prescribed displacements at λ = 1 are the full δ) and the start state.
     pub fn build(&self) -> Result<(Model, State), ModelError> {
         if !(self.lx > 0.0 && self.ly > 0.0 && self.lx.is_finite() && self.ly.is_finite()) {
-            return Err(ModelError::InvalidMesh(format!("membrane sides must be finite and > 0, got {} x {} mm", self.lx, self.ly)));
+            return Err(ModelError::InvalidMesh(format!(
+                "membrane sides must be finite and > 0, got {} x {} mm",
+                self.lx, self.ly
+            )));
         }
         if !self.delta.is_finite() {
             return Err(ModelError::InvalidBoundary(format!("delta = {} mm is not finite", self.delta)));
         }
-        if !(self.prestrain.is_finite() && self.prestrain > -1.0) || (self.prestrain != 0.0 && self.loading != Loading::Shear) {
-            return Err(ModelError::InvalidBoundary(format!("prestrain = {} must be finite, > -1, and is for the sheared sheet only", self.prestrain)));
+        if !(self.prestrain.is_finite() && self.prestrain > -1.0)
+            || (self.prestrain != 0.0 && self.loading != Loading::Shear)
+        {
+            return Err(ModelError::InvalidBoundary(format!(
+                "prestrain = {} must be finite, > -1, and is for the sheared sheet only",
+                self.prestrain
+            )));
         }
         if !self.gravity.is_finite() {
             return Err(ModelError::InvalidBoundary(format!("gravity = {} mm/s^2 is not finite", self.gravity)));
@@ -143,7 +183,11 @@ impl Membrane {
         // The tension-field membrane is an in-plane model: flat, u_z and rotations held.
         let in_plane = self.formulation.is_tension_field();
         let free: Vec<bool> = flat.nodes.iter().map(|&x| !on_fixed(x) && !on_moved(x)).collect();
-        let offsets = if in_plane { vec![0.0; free.len()] } else { self.imperfection.offsets(&flat.nodes, &flat.elements, &free, self.thickness) };
+        let offsets = if in_plane {
+            vec![0.0; free.len()]
+        } else {
+            self.imperfection.offsets(&flat.nodes, &flat.elements, &free, self.thickness)
+        };
         let mesh = match self.imperfection.mode {
             ImperfectionMode::Geometry => {
                 let nodes = flat.nodes.iter().zip(&offsets).map(|(x, w)| [x[0], x[1], *w]).collect();
@@ -171,7 +215,9 @@ impl Membrane {
             }
         }
         if self.gravity != 0.0 && in_plane {
-            return Err(ModelError::InvalidBoundary("gravity acts out of plane, and membrane_tf holds the sheet in its plane: use a shell element".into()));
+            return Err(ModelError::InvalidBoundary(
+                "gravity acts out of plane, and membrane_tf holds the sheet in its plane: use a shell element".into(),
+            ));
         }
         if self.gravity != 0.0 {
             // Dead weight per unit reference area, ρ t g along −z (N/mm²: t/mm³ · mm · mm/s²).
@@ -219,7 +265,12 @@ pub fn interpolate_grid(from: &State, (cx, cy): (usize, usize), to: &mut State, 
     for j in 0..=fy {
         let (jc, b) = locate(j, fy, cy);
         for (i, &(ic, a)) in columns.iter().enumerate() {
-            let corners = [((1.0 - a) * (1.0 - b), id(ic, jc)), (a * (1.0 - b), id(ic + 1, jc)), (a * b, id(ic + 1, jc + 1)), ((1.0 - a) * b, id(ic, jc + 1))];
+            let corners = [
+                ((1.0 - a) * (1.0 - b), id(ic, jc)),
+                (a * (1.0 - b), id(ic + 1, jc)),
+                (a * b, id(ic + 1, jc + 1)),
+                ((1.0 - a) * b, id(ic, jc + 1)),
+            ];
             let (mut u, mut d) = ([0.0; 3], [0.0; 3]);
             for (w, n) in corners {
                 u = crate::vec3::axpy(u, w, from.displacement[n]);
@@ -256,7 +307,8 @@ mod tests {
         // A bilinear field (1, x, y, xy in each component) is reproduced exactly at every node
         // of any finer grid; a uniform tilted director stays that director. Fails if a corner
         // weight or the cell search is wrong (x and y swapped, the last cell overrun).
-        let u = |x: f64, y: f64| [1.0 + 2.0 * x - 3.0 * y + 0.5 * x * y, -0.25 * x + 4.0 * x * y, 0.1 - y + 2.0 * x * y];
+        let u =
+            |x: f64, y: f64| [1.0 + 2.0 * x - 3.0 * y + 0.5 * x * y, -0.25 * x + 4.0 * x * y, 0.1 - y + 2.0 * x * y];
         let d = |_: f64, _: f64| [0.3, -0.2, 1.0];
         let coarse = grid_state(3, 2, u, d);
         for (fx, fy) in [(6, 4), (7, 5), (3, 2), (12, 9)] {

@@ -76,12 +76,20 @@ impl MeshScene {
         let mut s = String::new();
         for p in &self.supports {
             let fix: Vec<&str> = DOF_NAMES.iter().zip(p.fix).filter(|(_, f)| *f).map(|(n, _)| *n).collect();
-            let disp: Vec<String> = DOF_NAMES.iter().zip(p.displace).filter_map(|(n, d)| d.map(|d| format!("{n}={d:?}"))).collect();
+            let disp: Vec<String> =
+                DOF_NAMES.iter().zip(p.displace).filter_map(|(n, d)| d.map(|d| format!("{n}={d:?}"))).collect();
             let sym = p.symmetry.map_or(String::new(), |a| format!(":symmetry={}", ["x", "y", "z"][a]));
             s.push_str(&format!("support:{}:{}:{}{sym};", p.group, fix.join(","), disp.join(",")));
         }
         for f in &self.forces {
-            s.push_str(&format!("force:{}:{:?},{:?},{:?}{};", f.group, f.value[0], f.value[1], f.value[2], if f.scaled { "" } else { ":held" }));
+            s.push_str(&format!(
+                "force:{}:{:?},{:?},{:?}{};",
+                f.group,
+                f.value[0],
+                f.value[1],
+                f.value[2],
+                if f.scaled { "" } else { ":held" }
+            ));
         }
         s
     }
@@ -147,14 +155,20 @@ impl MeshScene {
         let lambda = p.f64(&super::LOAD_FACTOR);
         let thickness = p.f64(&super::THICKNESS);
         let gravity = p.f64(&super::GRAVITY);
-        let material = Material { youngs_modulus: p.f64(&super::YOUNGS_MODULUS), poisson_ratio: p.f64(&super::POISSON_RATIO), density: p.f64(&super::DENSITY) };
+        let material = Material {
+            youngs_modulus: p.f64(&super::YOUNGS_MODULUS),
+            poisson_ratio: p.f64(&super::POISSON_RATIO),
+            density: p.f64(&super::DENSITY),
+        };
         let imperfection = Imperfection::from_params(p);
         let n = self.mesh.nodes.len();
         let held = self.held(lambda).map_err(ModelError::InvalidBoundary)?;
         let free: Vec<bool> = held.iter().map(|h| h[UZ].is_none()).collect();
         let offsets = imperfection.offsets(&self.mesh.nodes, &self.mesh.quads, &free, thickness);
         let nodes: Vec<V3> = match imperfection.mode {
-            ImperfectionMode::Geometry => self.mesh.nodes.iter().zip(&offsets).map(|(x, w)| [x[0], x[1], x[2] + w]).collect(),
+            ImperfectionMode::Geometry => {
+                self.mesh.nodes.iter().zip(&offsets).map(|(x, w)| [x[0], x[1], x[2] + w]).collect()
+            }
             ImperfectionMode::Displacement => self.mesh.nodes.clone(),
         };
         let mesh = crate::model::mesh::Mesh::new(nodes, self.mesh.quads.clone())?;
@@ -176,7 +190,14 @@ impl MeshScene {
                 let mut normal = [0.0; 3];
                 normal[axis] = 1.0;
                 for &node in self.group(&s.group) {
-                    b.symmetry(node, normal).map_err(|e| ModelError::InvalidBoundary(format!("support '{}' (symmetry about the {}-plane), node {}: {e}", s.group, ["x", "y", "z"][axis], self.mesh.node_tags[node])))?;
+                    b.symmetry(node, normal).map_err(|e| {
+                        ModelError::InvalidBoundary(format!(
+                            "support '{}' (symmetry about the {}-plane), node {}: {e}",
+                            s.group,
+                            ["x", "y", "z"][axis],
+                            self.mesh.node_tags[node]
+                        ))
+                    })?;
                 }
             }
         }
@@ -193,7 +214,10 @@ impl MeshScene {
         }
         let model = b.build()?;
         if model.dofs.n_free() == 0 {
-            return Err(ModelError::InvalidBoundary(format!("{}: the supports hold every DOF: nothing to solve", self.file.display())));
+            return Err(ModelError::InvalidBoundary(format!(
+                "{}: the supports hold every DOF: nothing to solve",
+                self.file.display()
+            )));
         }
         let mut state = State::reference(&model);
         state.apply_prescribed(&model, 1.0);
@@ -232,10 +256,23 @@ fn harmonic_start(model: &Model, quads: &[[usize; 4]], state: &mut State) {
         // L x = b on the free nodes: deg(i) x_i − Σ_free x_j = Σ_held u_j.
         let apply = |x: &[f64], out: &mut [f64]| {
             for i in 0..n {
-                out[i] = if free[i] { neighbours[i].len() as f64 * x[i] - neighbours[i].iter().filter(|&&j| free[j]).map(|&j| x[j]).sum::<f64>() } else { 0.0 };
+                out[i] = if free[i] {
+                    neighbours[i].len() as f64 * x[i]
+                        - neighbours[i].iter().filter(|&&j| free[j]).map(|&j| x[j]).sum::<f64>()
+                } else {
+                    0.0
+                };
             }
         };
-        let rhs: Vec<f64> = (0..n).map(|i| if free[i] { neighbours[i].iter().filter(|&&j| !free[j]).map(|&j| state.displacement[j][k]).sum() } else { 0.0 }).collect();
+        let rhs: Vec<f64> = (0..n)
+            .map(|i| {
+                if free[i] {
+                    neighbours[i].iter().filter(|&&j| !free[j]).map(|&j| state.displacement[j][k]).sum()
+                } else {
+                    0.0
+                }
+            })
+            .collect();
         let x = conjugate_gradients(apply, &rhs, 1e-15, 20 * n + 100);
         for i in 0..n {
             if free[i] {

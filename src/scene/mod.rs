@@ -62,7 +62,8 @@ impl SceneKind {
 impl std::str::FromStr for SceneKind {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        SceneKind::from_name(s).ok_or_else(|| format!("unknown scene '{s}' (expected one of: {})", SceneKind::NAMES.join(", ")))
+        SceneKind::from_name(s)
+            .ok_or_else(|| format!("unknown scene '{s}' (expected one of: {})", SceneKind::NAMES.join(", ")))
     }
 }
 
@@ -73,7 +74,9 @@ pub const MAX_ELEMENTS_PER_SIDE: u64 = 100_000;
 fn mesh_count(v: &Value, s: SceneKind) -> Result<(), String> {
     checks::at_least_one(v, s)?;
     match v {
-        Value::UInt(n) if *n > MAX_ELEMENTS_PER_SIDE => Err(format!("must be at most {MAX_ELEMENTS_PER_SIDE}, got {n}")),
+        Value::UInt(n) if *n > MAX_ELEMENTS_PER_SIDE => {
+            Err(format!("must be at most {MAX_ELEMENTS_PER_SIDE}, got {n}"))
+        }
         _ => Ok(()),
     }
 }
@@ -90,7 +93,11 @@ fn mesh_default(scene: SceneKind) -> (u64, u64) {
 
 fn poisson(v: &Value, _: SceneKind) -> Result<(), String> {
     let x = checks::float(v);
-    if x.is_finite() && x > -1.0 && x < 0.5 { Ok(()) } else { Err(format!("must lie in (-1, 0.5), got {x}")) }
+    if x.is_finite() && x > -1.0 && x < 0.5 {
+        Ok(())
+    } else {
+        Err(format!("must lie in (-1, 0.5), got {x}"))
+    }
 }
 
 fn membranes(s: SceneKind) -> bool {
@@ -289,7 +296,11 @@ pub static PRESTRAIN: ParamDef = ParamDef {
 
 fn prestrain_check(v: &Value, _: SceneKind) -> Result<(), String> {
     let x = checks::float(v);
-    if x.is_finite() && x > -1.0 { Ok(()) } else { Err(format!("must be finite and > -1 (a strain), got {x}")) }
+    if x.is_finite() && x > -1.0 {
+        Ok(())
+    } else {
+        Err(format!("must be finite and > -1 (a strain), got {x}"))
+    }
 }
 
 /// Acceleration of gravity acting on the sheet along −z (its weight, out of plane), mm/s²
@@ -342,7 +353,20 @@ const THICKNESS_LIKE: ParamDef = ParamDef {
 };
 
 /// The scene-level parameters, in registry order (mesh, geometry, material, load).
-pub static PARAMS: &[&ParamDef] = &[&NX, &NY, &THICKNESS, &YOUNGS_MODULUS, &POISSON_RATIO, &DELTA, &APEX_LOAD, &PATH, &PRESTRAIN, &GRAVITY, &LOAD_FACTOR, &DENSITY];
+pub static PARAMS: &[&ParamDef] = &[
+    &NX,
+    &NY,
+    &THICKNESS,
+    &YOUNGS_MODULUS,
+    &POISSON_RATIO,
+    &DELTA,
+    &APEX_LOAD,
+    &PATH,
+    &PRESTRAIN,
+    &GRAVITY,
+    &LOAD_FACTOR,
+    &DENSITY,
+];
 
 /// The parameter that carries the scene's load: δ (membranes), P (toggle) or λ (mesh file).
 pub fn load_param(scene: SceneKind) -> &'static ParamDef {

@@ -90,7 +90,10 @@ pub fn held_edges(nodes: &[V3], elements: &[[usize; 4]], free: &[bool]) -> Vec<[
             let offset = -u[1] * pa[0] + u[0] * pa[1];
             let (ta, tb) = (u[0] * pa[0] + u[1] * pa[1], u[0] * pb[0] + u[1] * pb[1]);
             let interval = (ta.min(tb), ta.max(tb));
-            match lines.iter_mut().find(|(v, o, _)| (v[0] - u[0]).abs() < 1e-9 && (v[1] - u[1]).abs() < 1e-9 && (o - offset).abs() < tol) {
+            match lines
+                .iter_mut()
+                .find(|(v, o, _)| (v[0] - u[0]).abs() < 1e-9 && (v[1] - u[1]).abs() < 1e-9 && (o - offset).abs() < tol)
+            {
                 Some((_, _, intervals)) => intervals.push(interval),
                 None => lines.push((u, offset, vec![interval])),
             }
@@ -189,10 +192,13 @@ mod tests {
         // (0.37 against 0.61 at r = ℓ) or with the phases left out.
         let ell = 10.0;
         for (r, expected) in [(0.0, 1.0), (ell, (-0.5f64).exp()), (2.0 * ell, (-2.0f64).exp())] {
-            let mean: f64 = (1..=400).map(|s| {
-                let f = RandomField::new(s, ell);
-                f.value(3.0, 4.0) * f.value(3.0 + r * 0.6, 4.0 + r * 0.8)
-            }).sum::<f64>() / 400.0;
+            let mean: f64 = (1..=400)
+                .map(|s| {
+                    let f = RandomField::new(s, ell);
+                    f.value(3.0, 4.0) * f.value(3.0 + r * 0.6, 4.0 + r * 0.8)
+                })
+                .sum::<f64>()
+                / 400.0;
             let got = mean / (MODES as f64 / 2.0);
             assert!((got - expected).abs() < 0.15, "r = {r}: {got} against {expected}");
         }

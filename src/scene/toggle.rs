@@ -6,11 +6,11 @@
 
 use super::SceneKind;
 use crate::model::dofs::UZ;
-use crate::param::{checks, InId, Kind, ParamDef, Params, Scope, Value};
 use crate::model::mesh::mapped_grid;
 use crate::model::section::{Material, ShellSection};
 use crate::model::state::State;
 use crate::model::{Model, ModelBuilder, ModelError};
+use crate::param::{checks, InId, Kind, ParamDef, Params, Scope, Value};
 
 /// Geometry, material and mesh of the toggle.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -81,8 +81,21 @@ impl Toggle {
     /// The paper's toggle with a case's mesh, section, material and imperfection.
     pub fn from_params(p: &Params) -> Toggle {
         let d = Toggle::default();
-        let material = crate::model::section::Material { youngs_modulus: p.f64(&super::YOUNGS_MODULUS), poisson_ratio: p.f64(&super::POISSON_RATIO), ..d.material };
-        Toggle { thickness: p.f64(&super::THICKNESS), material, nx: p.usize(&super::NX), ny: p.usize(&super::NY), antisymmetric_imperfection: p.f64(&ANTISYMMETRIC), formulation: crate::element::Formulation::from_params(p), element: crate::element::ElementConstants::from_params(p), ..d }
+        let material = crate::model::section::Material {
+            youngs_modulus: p.f64(&super::YOUNGS_MODULUS),
+            poisson_ratio: p.f64(&super::POISSON_RATIO),
+            ..d.material
+        };
+        Toggle {
+            thickness: p.f64(&super::THICKNESS),
+            material,
+            nx: p.usize(&super::NX),
+            ny: p.usize(&super::NY),
+            antisymmetric_imperfection: p.f64(&ANTISYMMETRIC),
+            formulation: crate::element::Formulation::from_params(p),
+            element: crate::element::ElementConstants::from_params(p),
+            ..d
+        }
     }
 }
 
@@ -100,8 +113,13 @@ impl Toggle {
     /// Build the model.
     pub fn build(&self) -> Result<ToggleModel, ModelError> {
         let (l, h, a) = (self.half_span, self.rise, self.antisymmetric_imperfection);
-        if !(l > 0.0 && h > 0.0 && self.width > 0.0) || !(l.is_finite() && h.is_finite() && self.width.is_finite() && a.is_finite()) {
-            return Err(ModelError::InvalidMesh(format!("toggle geometry must be finite and positive: half span {l}, rise {h}, width {} mm", self.width)));
+        if !(l > 0.0 && h > 0.0 && self.width > 0.0)
+            || !(l.is_finite() && h.is_finite() && self.width.is_finite() && a.is_finite())
+        {
+            return Err(ModelError::InvalidMesh(format!(
+                "toggle geometry must be finite and positive: half span {l}, rise {h}, width {} mm",
+                self.width
+            )));
         }
         let w = self.width;
         let mesh = mapped_grid(2 * self.nx, self.ny, |xi, eta| {
@@ -145,16 +163,29 @@ pub struct TogglePoint {
 
 impl ToggleModel {
     /// Solve each load from the unloaded state (the paper's Table 2).
-    pub fn from_rest(&self, settings: &crate::solver::SolverSettings, loads: &[f64]) -> Result<Vec<TogglePoint>, crate::solver::SolverError> {
+    pub fn from_rest(
+        &self,
+        settings: &crate::solver::SolverSettings,
+        loads: &[f64],
+    ) -> Result<Vec<TogglePoint>, crate::solver::SolverError> {
         self.walk(settings, loads, false)
     }
 
     /// Walk the loads in order, each warm-started from the previous state (load-path mode).
-    pub fn load_path(&self, settings: &crate::solver::SolverSettings, loads: &[f64]) -> Result<Vec<TogglePoint>, crate::solver::SolverError> {
+    pub fn load_path(
+        &self,
+        settings: &crate::solver::SolverSettings,
+        loads: &[f64],
+    ) -> Result<Vec<TogglePoint>, crate::solver::SolverError> {
         self.walk(settings, loads, true)
     }
 
-    fn walk(&self, settings: &crate::solver::SolverSettings, loads: &[f64], warm: bool) -> Result<Vec<TogglePoint>, crate::solver::SolverError> {
+    fn walk(
+        &self,
+        settings: &crate::solver::SolverSettings,
+        loads: &[f64],
+        warm: bool,
+    ) -> Result<Vec<TogglePoint>, crate::solver::SolverError> {
         let mut s = State::reference(&self.model);
         loads
             .iter()

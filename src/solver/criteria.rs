@@ -1,8 +1,8 @@
 //! Convergence measures (paper eqs 5–7), squared norms as in the paper.
 
-use crate::parallel::Workers;
 use crate::model::dofs::{DOFS_PER_NODE, UZ};
 use crate::model::Model;
+use crate::parallel::Workers;
 
 /// R = ‖r‖²/‖F‖² on the free DOFs (paper eq 6). With no external force on the free DOFs
 /// (displacement control, eq 7) the scale is the reaction: ‖Q on constrained DOFs‖². With
@@ -12,10 +12,18 @@ use crate::model::Model;
 /// may fall below `floor2` (`round_off_floor`): a scale made of round-off (δ = 0, a tiny load
 /// step) would keep R at O(1) or at 1e-8 however exact the state is. When all three vanish
 /// (an unloaded model with no floor) the scale is 1, so R = ‖r‖².
-pub fn residual_measure(model: &Model, f_nodal: &[f64], q_nodal: &[f64], r_free: &mut [f64], floor2: f64, workers: &Workers) -> f64 {
+pub fn residual_measure(
+    model: &Model,
+    f_nodal: &[f64],
+    q_nodal: &[f64],
+    r_free: &mut [f64],
+    floor2: f64,
+    workers: &Workers,
+) -> f64 {
     // One pass over the nodes (pieces on the workers): r = f − q on the free DOFs, and the
     // sums ‖f‖² (free), ‖r‖² and ‖q‖² (constrained).
-    let mut pieces: Vec<_> = model.dofs.node_pieces(r_free).into_iter().map(|(nodes, r)| (nodes, r, [0.0; 3])).collect();
+    let mut pieces: Vec<_> =
+        model.dofs.node_pieces(r_free).into_iter().map(|(nodes, r)| (nodes, r, [0.0; 3])).collect();
     workers.each(&mut pieces, |(nodes, r, sums)| {
         let first = model.dofs.equations(nodes.clone()).start;
         let [mut f2, mut r2, mut q2] = [0.0; 3];
@@ -38,7 +46,11 @@ pub fn residual_measure(model: &Model, f_nodal: &[f64], q_nodal: &[f64], r_free:
     });
     let [f2, r2, q2] = pieces.iter().fold([0.0; 3], |s, p| [s[0] + p.2[0], s[1] + p.2[1], s[2] + p.2[2]]);
     let scale = if f2 > 0.0 && !model.dofs.has_prescribed_motion() { f2 } else { f2.max(q2) }.max(floor2);
-    if scale > 0.0 { r2 / scale } else { r2 }
+    if scale > 0.0 {
+        r2 / scale
+    } else {
+        r2
+    }
 }
 
 /// Squared force scale below which R could not reach 1e-10 for round-off alone (issue 14).
@@ -49,7 +61,12 @@ pub fn residual_measure(model: &Model, f_nodal: &[f64], q_nodal: &[f64], r_free:
 /// least 10⁶ ε E h |X|max √n. Every benchmark and scene of the paper has a load scale many
 /// orders above it; δ = 0 and vanishing load steps do not.
 pub fn round_off_floor(model: &Model) -> f64 {
-    let s = 1e6 * f64::EPSILON * model.section.material.youngs_modulus * model.section.thickness * size(model) * (model.dofs.n_free() as f64).sqrt();
+    let s = 1e6
+        * f64::EPSILON
+        * model.section.material.youngs_modulus
+        * model.section.thickness
+        * size(model)
+        * (model.dofs.n_free() as f64).sqrt();
     s * s
 }
 
@@ -86,5 +103,11 @@ pub fn displacement_measure(model: &Model, du: &[f64], displacement: &[[f64; 3]]
 /// the step's own pass), ‖u‖² not taken below `floor2`.
 pub fn displacement_ratio(step2: f64, displacement2: f64, floor2: f64) -> f64 {
     let den = displacement2.max(floor2);
-    if den > 0.0 { step2 / den } else if step2 > 0.0 { f64::INFINITY } else { 0.0 }
+    if den > 0.0 {
+        step2 / den
+    } else if step2 > 0.0 {
+        f64::INFINITY
+    } else {
+        0.0
+    }
 }

@@ -86,7 +86,11 @@ const MAX_INVERSE_ITERATIONS: usize = 300;
 /// trust region): the wall clock, then K, r, R and W at the state, R and W into the report.
 /// Err when the clock has run out (`PhaseEnd::Stopped`) or the evaluation is not finite
 /// (`PhaseEnd::Left(Diverged)`); `PhaseEnd::outcome` is then the solve's outcome.
-pub fn tangent_iteration<P: Problem>(ev: &mut Counted<P>, state: &State, exec: &mut Executor) -> Result<Evaluation, PhaseEnd> {
+pub fn tangent_iteration<P: Problem>(
+    ev: &mut Counted<P>,
+    state: &State,
+    exec: &mut Executor,
+) -> Result<Evaluation, PhaseEnd> {
     exec.check_clock().map_err(PhaseEnd::Stopped)?;
     let a = ev.tangent(state);
     exec.report.residual = a.residual;
@@ -143,7 +147,13 @@ pub fn definite<P: Problem>(ev: &mut Counted<P>, mass: &[f64], sigma: f64) -> bo
 
 /// Tangent at the state, M from it (Gerschgorin, `Counted::gerschgorin_mass`) and the LLᵀ of
 /// K + M/Δτ, Δτ quartered until it is positive definite; false when no shift is.
-pub fn factorize_shifted<P: Problem>(ev: &mut Counted<P>, state: &State, mass: &mut [f64], mass_safety: f64, dtau: &mut f64) -> bool {
+pub fn factorize_shifted<P: Problem>(
+    ev: &mut Counted<P>,
+    state: &State,
+    mass: &mut [f64],
+    mass_safety: f64,
+    dtau: &mut f64,
+) -> bool {
     let a = ev.tangent(state);
     if !a.is_finite() {
         return false;
@@ -170,7 +180,12 @@ pub fn factorize_shifted<P: Problem>(ev: &mut Counted<P>, state: &State, mass: &
 /// already definite, it goes down two steps at a time and then tries the point between: j
 /// quarterings below σ₀ cost about j/2 + 3 factorizations instead of the j + 3 of one step at
 /// a time (the search up to 0.9.2), for the same σ.
-fn smallest_definite_shift<P: Problem>(ev: &mut Counted<P>, mass: &[f64], sigma0: f64, hint: Option<f64>) -> Option<f64> {
+fn smallest_definite_shift<P: Problem>(
+    ev: &mut Counted<P>,
+    mass: &[f64],
+    sigma0: f64,
+    hint: Option<f64>,
+) -> Option<f64> {
     let at = |k: i32| sigma0 * 4f64.powi(k);
     let mut k = match hint {
         Some(h) if h > 0.0 && h.is_finite() => ((h / sigma0).ln() / 4f64.ln()).round() as i32 - 1,
@@ -200,7 +215,12 @@ fn smallest_definite_shift<P: Problem>(ev: &mut Counted<P>, mass: &[f64], sigma0
 /// eigenvalue of (K + σM)⁻¹M is 1/(λ_min + σ), and the closer σ to −λ_min, the faster it
 /// separates. Returns σ (its factorization is left in the workspace) and x; None when no
 /// shift is positive definite. A fixed start vector keeps it reproducible.
-pub fn lowest_mode<P: Problem>(ev: &mut Counted<P>, mass: &[f64], sigma0: f64, hint: Option<f64>) -> Option<(f64, Vec<f64>)> {
+pub fn lowest_mode<P: Problem>(
+    ev: &mut Counted<P>,
+    mass: &[f64],
+    sigma0: f64,
+    hint: Option<f64>,
+) -> Option<(f64, Vec<f64>)> {
     let sigma = smallest_definite_shift(ev, mass, sigma0, hint)?;
     let n = mass.len();
     let mut x: Vec<f64> = (0..n).map(|i| 1.0 + ((i * 7919) % 104729) as f64 / 104729.0).collect();
@@ -246,7 +266,13 @@ enum Stability {
 /// direction of negative curvature. LLᵀ decides it (`Counted::factorize_if_definite`): at a
 /// saddle it stops at the first pivot ≤ 0, and an escape needs no count of the negative
 /// pivots; `settle` factorizes K as LDLᵀ for them only if it reports the saddle.
-fn stability<P: Problem>(ev: &mut Counted<P>, mass: &mut [f64], mass_safety: f64, dtau: f64, hint: Option<f64>) -> Stability {
+fn stability<P: Problem>(
+    ev: &mut Counted<P>,
+    mass: &mut [f64],
+    mass_safety: f64,
+    dtau: f64,
+    hint: Option<f64>,
+) -> Stability {
     match ev.factorize_if_definite() {
         Ok(true) => return Stability::Stable(Inertia { negative: 0, positive: mass.len() }),
         Ok(false) => {}
@@ -268,7 +294,16 @@ fn stability<P: Problem>(ev: &mut Counted<P>, mass: &mut [f64], mass_safety: f64
 /// The workspace must hold the state's tangent, finite (PTC's iteration has it; `lbfgs`
 /// assembles it first).
 #[allow(clippy::too_many_arguments)]
-pub fn settle<P: Problem>(ev: &mut Counted<P>, state: &mut State, r: &[f64], mass: &mut [f64], mass_safety: f64, dtau: f64, end: &mut EndGame, exec: &mut Executor) -> bool {
+pub fn settle<P: Problem>(
+    ev: &mut Counted<P>,
+    state: &mut State,
+    r: &[f64],
+    mass: &mut [f64],
+    mass_safety: f64,
+    dtau: f64,
+    end: &mut EndGame,
+    exec: &mut Executor,
+) -> bool {
     match stability(ev, mass, mass_safety, dtau, end.shift) {
         Stability::Stable(inertia) => {
             exec.report.final_inertia = Some(inertia);

@@ -112,7 +112,14 @@ pub enum DrExit {
 pub trait Relaxation {
     /// Relax from `state` until `tol` holds, `phase_steps` steps are taken, or a budget of the
     /// executor ends it.
-    fn relax<P: Problem>(&mut self, ev: &mut Counted<P>, state: &mut State, tol: Tolerances, phase_steps: usize, exec: &mut Executor) -> DrExit;
+    fn relax<P: Problem>(
+        &mut self,
+        ev: &mut Counted<P>,
+        state: &mut State,
+        tol: Tolerances,
+        phase_steps: usize,
+        exec: &mut Executor,
+    ) -> DrExit;
     /// The current velocities (free DOFs).
     fn velocity(&self) -> &[f64];
     /// Resume with these velocities.
@@ -144,7 +151,14 @@ pub struct DynamicRelaxation {
 }
 
 impl Relaxation for DynamicRelaxation {
-    fn relax<P: Problem>(&mut self, ev: &mut Counted<P>, state: &mut State, tol: Tolerances, phase_steps: usize, exec: &mut Executor) -> DrExit {
+    fn relax<P: Problem>(
+        &mut self,
+        ev: &mut Counted<P>,
+        state: &mut State,
+        tol: Tolerances,
+        phase_steps: usize,
+        exec: &mut Executor,
+    ) -> DrExit {
         self.run(ev, state, tol, phase_steps, exec)
     }
     fn velocity(&self) -> &[f64] {
@@ -216,7 +230,14 @@ impl DynamicRelaxation {
 
     /// Run DR from `state` at the workspace's load factor until `tol` holds, `phase_steps`
     /// steps are taken, or a budget of the executor ends it.
-    pub fn run<P: Problem>(&mut self, ev: &mut Counted<P>, state: &mut State, tol: Tolerances, phase_steps: usize, exec: &mut Executor) -> DrExit {
+    pub fn run<P: Problem>(
+        &mut self,
+        ev: &mut Counted<P>,
+        state: &mut State,
+        tol: Tolerances,
+        phase_steps: usize,
+        exec: &mut Executor,
+    ) -> DrExit {
         state.apply_prescribed(ev.model(), ev.load_factor());
         if !self.have_mass || self.steps_since_mass >= self.mass_settings.rebuild_interval {
             self.rebuild_mass(ev, state);
@@ -292,7 +313,11 @@ impl DynamicRelaxation {
                     }
                 }
             }
-            let ke = if self.damping == Damping::Fire { self.kinetic_energy() } else { central_difference(&mut self.v, &mut self.v_prev, r, &self.mass, a, b, ev.workers()) };
+            let ke = if self.damping == Damping::Fire {
+                self.kinetic_energy()
+            } else {
+                central_difference(&mut self.v, &mut self.v_prev, r, &self.mass, a, b, ev.workers())
+            };
             taken += 1;
             self.steps_since_mass += 1;
             let model = ev.model();
@@ -359,10 +384,11 @@ impl DynamicRelaxation {
             return 0.0;
         }
         // q_prev holds Qⁿ⁻¹ on the free DOFs, q holds Qⁿ node-major, v holds v^{n−½}.
-        let terms = (0..model.dofs.n_nodes()).flat_map(|n| (0..DOFS_PER_NODE).map(move |k| (n, k))).filter_map(|(n, k)| {
-            let e = model.dofs.equation(n, k)?;
-            Some((self.u_acc[e], self.mass[e], q[n * DOFS_PER_NODE + k] - self.q_prev[e], self.v[e]))
-        });
+        let terms =
+            (0..model.dofs.n_nodes()).flat_map(|n| (0..DOFS_PER_NODE).map(move |k| (n, k))).filter_map(|(n, k)| {
+                let e = model.dofs.equation(n, k)?;
+                Some((self.u_acc[e], self.mass[e], q[n * DOFS_PER_NODE + k] - self.q_prev[e], self.v[e]))
+            });
         adaptive_coefficient(terms)
     }
 }
@@ -370,7 +396,15 @@ impl DynamicRelaxation {
 /// The central-difference update v ← a v + b M⁻¹ r (module note, with a = (2 − c)/(2 + c),
 /// b = 2/(2 + c)), the old v kept in `v_prev`, in one pass over the equations on the case's
 /// threads; returns the new kinetic energy ½ vᵀMv, its pieces added in order.
-fn central_difference(v: &mut [f64], v_prev: &mut [f64], r: &[f64], mass: &[f64], a: f64, b: f64, workers: &Workers) -> f64 {
+fn central_difference(
+    v: &mut [f64],
+    v_prev: &mut [f64],
+    r: &[f64],
+    mass: &[f64],
+    a: f64,
+    b: f64,
+    workers: &Workers,
+) -> f64 {
     let mut pieces: Vec<_> = v
         .chunks_mut(EQUATION_PIECE)
         .zip(v_prev.chunks_mut(EQUATION_PIECE))
@@ -394,7 +428,11 @@ fn central_difference(v: &mut [f64], v_prev: &mut [f64], r: &[f64], mass: &[f64]
 /// τ* = (E₀ − E₂)/(2(E₀ − 2E₁ + E₂)); 0 when they do not bend down.
 pub fn peak_time(e0: f64, e1: f64, e2: f64) -> f64 {
     let curv = e0 - 2.0 * e1 + e2;
-    if curv < 0.0 { ((e0 - e2) / (2.0 * curv)).clamp(-0.5, 0.5) } else { 0.0 }
+    if curv < 0.0 {
+        ((e0 - e2) / (2.0 * curv)).clamp(-0.5, 0.5)
+    } else {
+        0.0
+    }
 }
 
 /// Zhang & Yu's damping c = 2√(uᵀKˡu / uᵀMu) (paper eqs 8–9) from per-DOF terms
@@ -408,7 +446,11 @@ pub fn adaptive_coefficient(terms: impl Iterator<Item = (f64, f64, f64, f64)>) -
             num += dq / v * u * u;
         }
     }
-    if den > 0.0 && num > 0.0 { 2.0 * (num / den).sqrt() } else { 0.0 }
+    if den > 0.0 && num > 0.0 {
+        2.0 * (num / den).sqrt()
+    } else {
+        0.0
+    }
 }
 
 #[cfg(test)]

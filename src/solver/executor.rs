@@ -43,8 +43,16 @@ impl Executor {
     pub fn new(budget: &Budget, history_stride: usize) -> Executor {
         let started = Instant::now();
         // A limit too large for `Instant` is no limit.
-        let deadline = std::time::Duration::try_from_secs_f64(budget.max_wall_s).ok().and_then(|d| started.checked_add(d));
-        Executor { report: SolveReport::new(), max_steps: budget.max_steps, deadline, sample_every: history_stride.max(1), snapshot_every: 0, started }
+        let deadline =
+            std::time::Duration::try_from_secs_f64(budget.max_wall_s).ok().and_then(|d| started.checked_add(d));
+        Executor {
+            report: SolveReport::new(),
+            max_steps: budget.max_steps,
+            deadline,
+            sample_every: history_stride.max(1),
+            snapshot_every: 0,
+            started,
+        }
     }
 
     /// Keep a copy of the state every `stride` steps (DR steps and Newton iterations counted
@@ -85,7 +93,13 @@ impl Executor {
     pub fn dr_step(&mut self, residual: f64, displacement: f64, kinetic_energy: f64, state: &State) {
         self.report.dr_steps += 1;
         if self.report.dr_steps.is_multiple_of(self.sample_every) {
-            self.report.history.push(HistoryRow { step: self.step(), phase: Phase::Dr, residual, displacement, kinetic_energy });
+            self.report.history.push(HistoryRow {
+                step: self.step(),
+                phase: Phase::Dr,
+                residual,
+                displacement,
+                kinetic_energy,
+            });
         }
         self.snapshot(state);
     }
@@ -94,7 +108,13 @@ impl Executor {
     pub fn nr_iteration(&mut self, residual: f64, displacement: f64, state: &State) {
         self.report.nr_iterations += 1;
         self.report.displacement = displacement;
-        self.report.history.push(HistoryRow { step: self.step(), phase: Phase::Nr, residual, displacement, kinetic_energy: 0.0 });
+        self.report.history.push(HistoryRow {
+            step: self.step(),
+            phase: Phase::Nr,
+            residual,
+            displacement,
+            kinetic_energy: 0.0,
+        });
         self.snapshot(state);
     }
 

@@ -57,7 +57,16 @@ pub fn tightened(tol: Tolerances, alpha: f64, beta: f64) -> Tolerances {
 /// outcome, the final inertia (when it converged through Newton) and every switch go into the
 /// executor's report.
 #[allow(clippy::too_many_arguments)]
-pub fn solve<P: Problem, R: Relaxation>(ev: &mut Counted<P>, relaxation: &mut R, settings: &HybridSettings, final_tol: Tolerances, max_iterations: usize, mass: &MassSettings, state: &mut State, exec: &mut Executor) {
+pub fn solve<P: Problem, R: Relaxation>(
+    ev: &mut Counted<P>,
+    relaxation: &mut R,
+    settings: &HybridSettings,
+    final_tol: Tolerances,
+    max_iterations: usize,
+    mass: &MassSettings,
+    state: &mut State,
+    exec: &mut Executor,
+) {
     let mut tol = Tolerances { r_tol: settings.r_tol_initial, u_tol: settings.u_tol_initial };
     let mut gate_open = false;
     let gate_interval = mass.rebuild_interval.max(1);
@@ -95,13 +104,25 @@ pub fn solve<P: Problem, R: Relaxation>(ev: &mut Counted<P>, relaxation: &mut R,
         let reject_unstable = settings.unstable == UnstablePolicy::Reject && tol.r_tol > final_tol.r_tol;
         let end = match settings.newton {
             NewtonPhase::Newton => {
-                let rules = PhaseRules { r_tol: final_tol.r_tol, max_iterations, leave_on_sign_change: true, reject_unstable, step: settings.step };
+                let rules = PhaseRules {
+                    r_tol: final_tol.r_tol,
+                    max_iterations,
+                    leave_on_sign_change: true,
+                    reject_unstable,
+                    step: settings.step,
+                };
                 phase(ev, state, &rules, exec)
             }
             NewtonPhase::TrustRegion => {
                 // From a state that met DR's tolerances: Newton's step first (σ = 0), the
                 // ratio test then sizes the region.
-                let rules = trust_region::PhaseRules { r_tol: final_tol.r_tol, max_iterations, reject_unstable, initial_shift: 0.0, mass_safety: mass.safety };
+                let rules = trust_region::PhaseRules {
+                    r_tol: final_tol.r_tol,
+                    max_iterations,
+                    reject_unstable,
+                    initial_shift: 0.0,
+                    mass_safety: mass.safety,
+                };
                 trust_region::phase(ev, state, &rules, exec)
             }
         };
@@ -113,7 +134,9 @@ pub fn solve<P: Problem, R: Relaxation>(ev: &mut Counted<P>, relaxation: &mut R,
             PhaseEnd::Stopped(stop) => return exec.report.outcome = stop.into(),
             other => other.reason().expect("a phase that neither converged nor stopped left"),
         };
-        if settings.start == NewtonStart::StabilityGate && matches!(reason, SwitchReason::UnstableEquilibrium | SwitchReason::DetSignChange) {
+        if settings.start == NewtonStart::StabilityGate
+            && matches!(reason, SwitchReason::UnstableEquilibrium | SwitchReason::DetSignChange)
+        {
             gate_open = true;
         }
         match restart {

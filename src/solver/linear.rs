@@ -13,7 +13,10 @@ use crate::assembly::Assembler;
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::ldlt::factor::{LdltParams, LdltRegularization};
 use faer::linalg::cholesky::llt::factor::{LltError, LltParams, LltRegularization};
-use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, CholeskySymbolicParams, LdltRef, LltRef, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering};
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, CholeskySymbolicParams, LdltRef, LltRef, SymbolicCholesky, SymbolicCholeskyRaw,
+    SymmetricOrdering,
+};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side, Spec};
 
@@ -46,7 +49,11 @@ pub struct Inertia {
 impl Inertia {
     /// Sign of det K: +1 or −1 (the parity of the negative pivots).
     pub fn det_sign(&self) -> i8 {
-        if self.negative.is_multiple_of(2) { 1 } else { -1 }
+        if self.negative.is_multiple_of(2) {
+            1
+        } else {
+            -1
+        }
     }
 }
 
@@ -89,8 +96,9 @@ impl SparseLdlt {
             return Err(FactorError::Symbolic(format!("malformed CSC pattern of order {n}")));
         }
         let sym = SymbolicSparseColMatRef::new_checked(n, n, &col_ptr, None, &row_idx);
-        let symbolic = factorize_symbolic_cholesky(sym, Side::Upper, SymmetricOrdering::Amd, CholeskySymbolicParams::default())
-            .map_err(|e| FactorError::Symbolic(format!("{e:?}")))?;
+        let symbolic =
+            factorize_symbolic_cholesky(sym, Side::Upper, SymmetricOrdering::Amd, CholeskySymbolicParams::default())
+                .map_err(|e| FactorError::Symbolic(format!("{e:?}")))?;
         let req = StackReq::any_of(&[
             symbolic.factorize_numeric_ldlt_scratch::<f64>(Par::Seq, Spec::<LdltParams, f64>::default()),
             symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Spec::<LltParams, f64>::default()),
@@ -104,7 +112,17 @@ impl SparseLdlt {
     /// Factorize K (values in the pattern's order) and return its inertia.
     pub fn factorize(&mut self, k_values: &[f64]) -> Result<Inertia, FactorError> {
         self.numeric(k_values, |symbolic, l, a, stack| {
-            symbolic.factorize_numeric_ldlt(l, a, Side::Upper, LdltRegularization::default(), Par::Seq, stack, Spec::default()).map(|_| ())
+            symbolic
+                .factorize_numeric_ldlt(
+                    l,
+                    a,
+                    Side::Upper,
+                    LdltRegularization::default(),
+                    Par::Seq,
+                    stack,
+                    Spec::default(),
+                )
+                .map(|_| ())
         })?
         .map_err(|e| match e {
             faer::linalg::cholesky::ldlt::factor::LdltError::ZeroPivot { index } => FactorError::ZeroPivot { index },
@@ -131,7 +149,17 @@ impl SparseLdlt {
     /// (then no factor is kept). The inertia of a definite K is (0, n).
     pub fn factorize_definite(&mut self, k_values: &[f64]) -> Result<bool, FactorError> {
         let llt = self.numeric(k_values, |symbolic, l, a, stack| {
-            symbolic.factorize_numeric_llt(l, a, Side::Upper, LltRegularization::default(), Par::Seq, stack, Spec::default()).map(|_| ())
+            symbolic
+                .factorize_numeric_llt(
+                    l,
+                    a,
+                    Side::Upper,
+                    LltRegularization::default(),
+                    Par::Seq,
+                    stack,
+                    Spec::default(),
+                )
+                .map(|_| ())
         })?;
         if let Err(LltError::NonPositivePivot { .. }) = llt {
             return Ok(false);
@@ -144,7 +172,11 @@ impl SparseLdlt {
 
     /// Run a numeric factorization of K (values in the pattern's order, all finite) into the
     /// factor's storage; no factor is usable until the caller marks it.
-    fn numeric<T>(&mut self, k_values: &[f64], factorize: impl FnOnce(&SymbolicCholesky<usize>, &mut [f64], SparseColMatRef<'_, usize, f64>, &mut MemStack) -> T) -> Result<T, FactorError> {
+    fn numeric<T>(
+        &mut self,
+        k_values: &[f64],
+        factorize: impl FnOnce(&SymbolicCholesky<usize>, &mut [f64], SparseColMatRef<'_, usize, f64>, &mut MemStack) -> T,
+    ) -> Result<T, FactorError> {
         self.factor = Factor::Unusable;
         if k_values.iter().any(|v| !v.is_finite()) {
             return Err(FactorError::NonFinite);
@@ -192,8 +224,12 @@ impl SparseLdlt {
         let stack = MemStack::new(&mut self.mem);
         let x = MatMut::from_column_major_slice_mut(rhs, n, 1);
         match self.factor {
-            Factor::Ldlt => LdltRef::new(&self.symbolic, &self.l_values).solve_in_place_with_conj(Conj::No, x, Par::Seq, stack),
-            Factor::Llt => LltRef::new(&self.symbolic, &self.l_values).solve_in_place_with_conj(Conj::No, x, Par::Seq, stack),
+            Factor::Ldlt => {
+                LdltRef::new(&self.symbolic, &self.l_values).solve_in_place_with_conj(Conj::No, x, Par::Seq, stack)
+            }
+            Factor::Llt => {
+                LltRef::new(&self.symbolic, &self.l_values).solve_in_place_with_conj(Conj::No, x, Par::Seq, stack)
+            }
             Factor::Unusable => panic!("solve_in_place needs a successful factorization"),
         }
     }

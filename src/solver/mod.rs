@@ -26,7 +26,9 @@ pub use linear::{FactorError, Inertia, SparseLdlt};
 pub use newton::{Newton, NewtonReport, NewtonSettings};
 pub use problem::{Counted, Counts, Evaluation, Problem, Shell};
 pub use report::{HistoryRow, Outcome, Phase, SolveReport, Switch, SwitchReason};
-pub use settings::{Budget, HybridSettings, Method, NewtonPhase, NewtonStart, NewtonStep, PtcController, SolverSettings, UnstablePolicy};
+pub use settings::{
+    Budget, HybridSettings, Method, NewtonPhase, NewtonStart, NewtonStep, PtcController, SolverSettings, UnstablePolicy,
+};
 
 use crate::model::state::State;
 use crate::model::Model;
@@ -51,24 +53,79 @@ pub enum SolverError {
 
 /// Solve at load factor λ from `state` (updated in place) with the method of `settings`.
 /// The final state's tangent is factorized once more so the report carries its inertia.
-pub fn solve(model: &Model, settings: &SolverSettings, state: &mut State, load_factor: f64) -> Result<SolveReport, SolverError> {
+pub fn solve(
+    model: &Model,
+    settings: &SolverSettings,
+    state: &mut State,
+    load_factor: f64,
+) -> Result<SolveReport, SolverError> {
     let t0 = std::time::Instant::now();
-    let shell = Shell::new(model, settings.threads).map_err(|e| SolverError::Threads { threads: settings.threads, message: e.to_string() })?;
+    let shell = Shell::new(model, settings.threads)
+        .map_err(|e| SolverError::Threads { threads: settings.threads, message: e.to_string() })?;
     let mut ev = Counted::new(shell, load_factor)?;
     let mut exec = Executor::new(&settings.budget, settings.history_stride).with_snapshots(settings.snapshot_stride);
     let final_tol = Tolerances { r_tol: settings.r_tol, u_tol: settings.u_tol };
     match settings.method {
         Method::Hybrid => {
             let mut dr = DynamicRelaxation::new(model, settings.hybrid.relaxation, settings.mass);
-            hybrid::solve(&mut ev, &mut dr, &settings.hybrid, final_tol, settings.budget.max_iterations, &settings.mass, state, &mut exec);
+            hybrid::solve(
+                &mut ev,
+                &mut dr,
+                &settings.hybrid,
+                final_tol,
+                settings.budget.max_iterations,
+                &settings.mass,
+                state,
+                &mut exec,
+            );
         }
-        Method::Kinetic => relax(&mut ev, &mut DynamicRelaxation::new(model, Damping::Kinetic, settings.mass), final_tol, state, &mut exec),
-        Method::Adaptive => relax(&mut ev, &mut DynamicRelaxation::new(model, Damping::Adaptive, settings.mass), final_tol, state, &mut exec),
+        Method::Kinetic => relax(
+            &mut ev,
+            &mut DynamicRelaxation::new(model, Damping::Kinetic, settings.mass),
+            final_tol,
+            state,
+            &mut exec,
+        ),
+        Method::Adaptive => relax(
+            &mut ev,
+            &mut DynamicRelaxation::new(model, Damping::Adaptive, settings.mass),
+            final_tol,
+            state,
+            &mut exec,
+        ),
         Method::Newton => load_control(settings, &mut ev, state, &mut exec),
-        Method::Fire => relax(&mut ev, &mut DynamicRelaxation::new(model, Damping::Fire, settings.mass), final_tol, state, &mut exec),
-        Method::Ptc => ptc::solve(&mut ev, settings.r_tol, settings.mass.safety, settings.budget.max_steps, settings.ptc_controller, state, &mut exec),
-        Method::Lbfgs => quasi_newton::solve(&mut ev, settings.r_tol, settings.mass.safety, settings.budget.max_steps, state, &mut exec),
-        Method::TrustRegion => trust_region::solve(&mut ev, settings.r_tol, settings.mass.safety, settings.budget.max_steps, state, &mut exec),
+        Method::Fire => relax(
+            &mut ev,
+            &mut DynamicRelaxation::new(model, Damping::Fire, settings.mass),
+            final_tol,
+            state,
+            &mut exec,
+        ),
+        Method::Ptc => ptc::solve(
+            &mut ev,
+            settings.r_tol,
+            settings.mass.safety,
+            settings.budget.max_steps,
+            settings.ptc_controller,
+            state,
+            &mut exec,
+        ),
+        Method::Lbfgs => quasi_newton::solve(
+            &mut ev,
+            settings.r_tol,
+            settings.mass.safety,
+            settings.budget.max_steps,
+            state,
+            &mut exec,
+        ),
+        Method::TrustRegion => trust_region::solve(
+            &mut ev,
+            settings.r_tol,
+            settings.mass.safety,
+            settings.budget.max_steps,
+            state,
+            &mut exec,
+        ),
     }
     if exec.report.converged() && exec.report.final_inertia.is_none() {
         let a = ev.tangent(state);
@@ -84,7 +141,13 @@ pub fn solve(model: &Model, settings: &SolverSettings, state: &mut State, load_f
 }
 
 /// A relaxation alone to the final tolerances.
-fn relax<P: Problem, R: Relaxation>(ev: &mut Counted<P>, relaxation: &mut R, tol: Tolerances, state: &mut State, exec: &mut Executor) {
+fn relax<P: Problem, R: Relaxation>(
+    ev: &mut Counted<P>,
+    relaxation: &mut R,
+    tol: Tolerances,
+    state: &mut State,
+    exec: &mut Executor,
+) {
     exec.report.outcome = match relaxation.relax(ev, state, tol, usize::MAX, exec) {
         DrExit::Met => Outcome::Converged,
         DrExit::PhaseLimit => unreachable!("an unlimited phase"),
@@ -98,7 +161,13 @@ fn relax<P: Problem, R: Relaxation>(ev: &mut Counted<P>, relaxation: &mut R, tol
 fn load_control<P: Problem>(settings: &SolverSettings, ev: &mut Counted<P>, state: &mut State, exec: &mut Executor) {
     let load_factor = ev.load_factor();
     let n = settings.load_steps.max(1);
-    let rules = PhaseRules { r_tol: settings.r_tol, max_iterations: settings.budget.max_iterations, leave_on_sign_change: false, reject_unstable: false, step: NewtonStep::Full };
+    let rules = PhaseRules {
+        r_tol: settings.r_tol,
+        max_iterations: settings.budget.max_iterations,
+        leave_on_sign_change: false,
+        reject_unstable: false,
+        step: NewtonStep::Full,
+    };
     for i in 1..=n {
         let lambda = load_factor * i as f64 / n as f64;
         ev.set_load_factor(lambda);

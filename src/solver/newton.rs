@@ -109,7 +109,12 @@ pub fn phase<P: Problem>(ev: &mut Counted<P>, state: &mut State, rules: &PhaseRu
             }
             return PhaseEnd::Converged(inertia);
         }
-        if let Some(reason) = switching_rule(iteration, rules.max_iterations, previous_sign.filter(|_| rules.leave_on_sign_change), inertia.det_sign()) {
+        if let Some(reason) = switching_rule(
+            iteration,
+            rules.max_iterations,
+            previous_sign.filter(|_| rules.leave_on_sign_change),
+            inertia.det_sign(),
+        ) {
             return PhaseEnd::Left(reason);
         }
         previous_sign = Some(inertia.det_sign());
@@ -223,10 +228,17 @@ impl<'m> Newton<'m> {
         state.apply_prescribed(self.ev.model(), load_factor);
         let before = self.ev.counts.factorizations;
         let mut exec = Executor::new(&Budget::default(), 1);
-        let rules = PhaseRules { r_tol: self.settings.r_tol, max_iterations: self.settings.max_iter, leave_on_sign_change: false, reject_unstable: false, step: NewtonStep::Full };
+        let rules = PhaseRules {
+            r_tol: self.settings.r_tol,
+            max_iterations: self.settings.max_iter,
+            leave_on_sign_change: false,
+            reject_unstable: false,
+            step: NewtonStep::Full,
+        };
         let end = phase(&mut self.ev, state, &rules, &mut exec);
         let r = exec.report;
-        let mut history: Vec<(f64, f64)> = r.history.iter().filter(|h| h.phase == Phase::Nr).map(|h| (h.residual, h.displacement)).collect();
+        let mut history: Vec<(f64, f64)> =
+            r.history.iter().filter(|h| h.phase == Phase::Nr).map(|h| (h.residual, h.displacement)).collect();
         history.push((r.residual, f64::NAN));
         NewtonReport {
             outcome: end.outcome(),
@@ -250,13 +262,23 @@ impl<'m> Newton<'m> {
         let inertia = self.ev.factorize().map_err(Outcome::FactorizationFailed)?;
         self.ev.newton_increment();
         self.ev.apply_increment(state, 1.0);
-        if state.is_finite() { Ok(inertia) } else { Err(Outcome::Diverged) }
+        if state.is_finite() {
+            Ok(inertia)
+        } else {
+            Err(Outcome::Diverged)
+        }
     }
 
     /// Walk the load factors in order, warm-starting each from the previous equilibrium; a
     /// step that fails is retried from the last equilibrium in halves (at most `max_cutbacks`
     /// times). `observe` sees every requested load factor's converged state.
-    pub fn solve_path(&mut self, state: &mut State, load_factors: &[f64], max_cutbacks: usize, mut observe: impl FnMut(f64, &State, &NewtonReport)) -> Result<Vec<NewtonReport>, (f64, NewtonReport)> {
+    pub fn solve_path(
+        &mut self,
+        state: &mut State,
+        load_factors: &[f64],
+        max_cutbacks: usize,
+        mut observe: impl FnMut(f64, &State, &NewtonReport),
+    ) -> Result<Vec<NewtonReport>, (f64, NewtonReport)> {
         let mut reports = Vec::new();
         let mut lambda = 0.0;
         for &target in load_factors {

@@ -6,7 +6,9 @@
 //! Solvers evaluate only through a `Counted`, so no count is kept by hand, and DR and Newton
 //! share one set of buffers (one K array per case).
 
-use super::criteria::{displacement_floor, displacement_measure, displacement_ratio, residual_measure, round_off_floor};
+use super::criteria::{
+    displacement_floor, displacement_measure, displacement_ratio, residual_measure, round_off_floor,
+};
 use super::linear::{FactorError, Inertia, SparseLdlt};
 use crate::assembly::{external_force, external_work, Assembler};
 use crate::model::dofs::DOFS_PER_NODE;
@@ -126,7 +128,21 @@ impl<P: Problem> Counted<P> {
         let (cp, ri) = (problem.pattern().col_ptr(), problem.pattern().row_idx());
         // The pattern holds every diagonal entry (each element couples a DOF with itself).
         let diagonal = (0..n).map(|c| (cp[c]..cp[c + 1]).find(|&p| ri[p] == c).unwrap_or(usize::MAX)).collect();
-        Ok(Counted { problem, ldlt, load_factor, q: vec![0.0; nodal], f: vec![0.0; nodal], r: vec![0.0; n], du: vec![0.0; n], k: vec![0.0; nnz], diagonal, saved_diagonal: Vec::with_capacity(n), floor2, u_floor2, counts: Counts::default() })
+        Ok(Counted {
+            problem,
+            ldlt,
+            load_factor,
+            q: vec![0.0; nodal],
+            f: vec![0.0; nodal],
+            r: vec![0.0; n],
+            du: vec![0.0; n],
+            k: vec![0.0; nnz],
+            diagonal,
+            saved_diagonal: Vec::with_capacity(n),
+            floor2,
+            u_floor2,
+            counts: Counts::default(),
+        })
     }
 
     /// The model.
@@ -175,7 +191,8 @@ impl<P: Problem> Counted<P> {
     fn finish(&mut self, state: &State, energy: f64) -> Evaluation {
         let model = self.problem.model();
         external_force(model, state, self.load_factor, &mut self.f);
-        let residual = residual_measure(model, &self.f, &self.q, &mut self.r, self.floor2, self.problem.pattern().workers());
+        let residual =
+            residual_measure(model, &self.f, &self.q, &mut self.r, self.floor2, self.problem.pattern().workers());
         Evaluation { residual, energy }
     }
 
@@ -232,7 +249,12 @@ impl<P: Problem> Counted<P> {
     /// bit: adding σD and then subtracting it again would leave round-off in K's last bits, so
     /// K (and every later shift, product and escape direction) would depend on how many
     /// shifts a search had tried.
-    fn shifted<T>(&mut self, d: &[f64], sigma: f64, factorize: impl FnOnce(&mut SparseLdlt, &[f64]) -> Result<T, FactorError>) -> Result<T, FactorError> {
+    fn shifted<T>(
+        &mut self,
+        d: &[f64],
+        sigma: f64,
+        factorize: impl FnOnce(&mut SparseLdlt, &[f64]) -> Result<T, FactorError>,
+    ) -> Result<T, FactorError> {
         self.counts.factorizations += 1;
         self.saved_diagonal.clear();
         for (c, &p) in self.diagonal.iter().enumerate() {

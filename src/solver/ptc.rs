@@ -34,7 +34,15 @@ pub(super) const MAX_STEP: f64 = 1e16;
 
 /// Run PTC from `state` to R ≤ r_tol; steps are counted as Newton iterations of the report
 /// (each one tangent and at least one factorization), bounded by `max_steps`.
-pub fn solve<P: Problem>(ev: &mut Counted<P>, r_tol: f64, mass_safety: f64, max_steps: usize, controller: PtcController, state: &mut State, exec: &mut Executor) {
+pub fn solve<P: Problem>(
+    ev: &mut Counted<P>,
+    r_tol: f64,
+    mass_safety: f64,
+    max_steps: usize,
+    controller: PtcController,
+    state: &mut State,
+    exec: &mut Executor,
+) {
     state.apply_prescribed(ev.model(), ev.load_factor());
     let mut dtau = INITIAL_STEP;
     let mut mass = vec![0.0; ev.r().len()];
@@ -90,7 +98,15 @@ pub fn solve<P: Problem>(ev: &mut Counted<P>, r_tol: f64, mass_safety: f64, max_
                     *state = trial;
                     exec.nr_iteration(a.residual, u, state);
                     let growth = match controller {
-                        PtcController::Ratio => if rho > 0.75 { 4.0 } else if rho > 0.25 { 2.0 } else { 1.0 },
+                        PtcController::Ratio => {
+                            if rho > 0.75 {
+                                4.0
+                            } else if rho > 0.25 {
+                                2.0
+                            } else {
+                                1.0
+                            }
+                        }
                         PtcController::Doubling => 2.0,
                         // ×‖r_old‖/‖r_new‖ once the next step's tangent has given ‖r_new‖.
                         PtcController::Ser => {
@@ -101,7 +117,10 @@ pub fn solve<P: Problem>(ev: &mut Counted<P>, r_tol: f64, mass_safety: f64, max_
                     dtau = (dtau * growth).min(MAX_STEP);
                     end.stepped(-actual);
                     accepted = true;
-                } else if actual.is_finite() && actual.abs() <= 1e-14 * potential0.abs().max(f64::MIN_POSITIVE) && a.residual <= 1e3 * r_tol {
+                } else if actual.is_finite()
+                    && actual.abs() <= 1e-14 * potential0.abs().max(f64::MIN_POSITIVE)
+                    && a.residual <= 1e3 * r_tol
+                {
                     // At the round-off of Π near the solution a Newton-like step cannot show a
                     // decrease; take it if it is not an increase beyond round-off.
                     *state = trial;

@@ -84,7 +84,14 @@ impl Memory {
 
 /// Run L-BFGS from `state` to a stable equilibrium with R ≤ r_tol; accepted steps are counted
 /// as the report's Newton iterations, bounded by `max_steps`.
-pub fn solve<P: Problem>(ev: &mut Counted<P>, r_tol: f64, mass_safety: f64, max_steps: usize, state: &mut State, exec: &mut Executor) {
+pub fn solve<P: Problem>(
+    ev: &mut Counted<P>,
+    r_tol: f64,
+    mass_safety: f64,
+    max_steps: usize,
+    state: &mut State,
+    exec: &mut Executor,
+) {
     state.apply_prescribed(ev.model(), ev.load_factor());
     let n = ev.r().len();
     let mut dtau = INITIAL_STEP;
@@ -159,7 +166,11 @@ pub fn solve<P: Problem>(ev: &mut Counted<P>, r_tol: f64, mass_safety: f64, max_
                 break;
             }
             // Minimiser of the quadratic through Π(0), Π'(0) and Π(t), kept in [0.1 t, 0.5 t].
-            let fall = if tr.potential.is_finite() { -slope * t * t / (2.0 * (tr.potential - potential0 - slope * t)) } else { 0.1 * t };
+            let fall = if tr.potential.is_finite() {
+                -slope * t * t / (2.0 * (tr.potential - potential0 - slope * t))
+            } else {
+                0.1 * t
+            };
             t = fall.clamp(0.1 * t, 0.5 * t);
         }
         let Some(mut best) = accepted else {

@@ -232,8 +232,21 @@ impl SolverSettings {
             method,
             r_tol: p.f64(&R_TOL),
             u_tol: p.f64(&U_TOL),
-            hybrid: HybridSettings { r_tol_initial: p.f64(&R_TOL_INITIAL), u_tol_initial: p.f64(&U_TOL_INITIAL), alpha: p.f64(&ALPHA), beta: p.f64(&BETA), step, relaxation: Damping::from_name(p.text(&RELAXATION)).unwrap_or(Damping::Kinetic), newton: NewtonPhase::from_name(p.text(&NEWTON_PHASE)).unwrap_or(NewtonPhase::Newton), ..d.hybrid },
-            budget: Budget { max_steps: p.usize(&MAX_STEPS), max_iterations: p.usize(&NR_MAX_ITER), max_wall_s: p.f64(&MAX_WALL_S) },
+            hybrid: HybridSettings {
+                r_tol_initial: p.f64(&R_TOL_INITIAL),
+                u_tol_initial: p.f64(&U_TOL_INITIAL),
+                alpha: p.f64(&ALPHA),
+                beta: p.f64(&BETA),
+                step,
+                relaxation: Damping::from_name(p.text(&RELAXATION)).unwrap_or(Damping::Kinetic),
+                newton: NewtonPhase::from_name(p.text(&NEWTON_PHASE)).unwrap_or(NewtonPhase::Newton),
+                ..d.hybrid
+            },
+            budget: Budget {
+                max_steps: p.usize(&MAX_STEPS),
+                max_iterations: p.usize(&NR_MAX_ITER),
+                max_wall_s: p.f64(&MAX_WALL_S),
+            },
             history_stride: p.usize(&HISTORY_STRIDE),
             snapshot_stride: p.usize(&VTU_STRIDE),
             ptc_controller: PtcController::from_name(p.text(&PTC_CONTROLLER)).unwrap_or(PtcController::Ratio),
@@ -249,7 +262,11 @@ fn initial_tolerance(scene: SceneKind) -> Value {
 
 fn positive_or_infinite(v: &Value, _: SceneKind) -> Result<(), String> {
     let x = checks::float(v);
-    if x > 0.0 && !x.is_nan() { Ok(()) } else { Err(format!("must be > 0 s (inf: no limit), got {x}")) }
+    if x > 0.0 && !x.is_nan() {
+        Ok(())
+    } else {
+        Err(format!("must be > 0 s (inf: no limit), got {x}"))
+    }
 }
 
 /// Solution method.
@@ -418,7 +435,9 @@ pub static MAX_WALL_S: ParamDef = ParamDef {
 
 fn grid_sequence_check(v: &Value, _: SceneKind) -> Result<(), String> {
     match v {
-        Value::UInt(n) if *n > MAX_GRID_SEQUENCE => Err(format!("must be at most {MAX_GRID_SEQUENCE} (halvings of the mesh), got {n}")),
+        Value::UInt(n) if *n > MAX_GRID_SEQUENCE => {
+            Err(format!("must be at most {MAX_GRID_SEQUENCE} (halvings of the mesh), got {n}"))
+        }
         _ => Ok(()),
     }
 }
@@ -467,7 +486,25 @@ pub static VTU_STRIDE: ParamDef = ParamDef {
 };
 
 /// The `[solver]` parameters, in registry order (and `[output] vtu_stride`).
-pub static PARAMS: &[&ParamDef] = &[&METHOD, &ALPHA, &BETA, &R_TOL_INITIAL, &U_TOL_INITIAL, &R_TOL, &U_TOL, &NR_MAX_ITER, &MAX_STEPS, &NEWTON_PHASE, &LINE_SEARCH, &MAX_WALL_S, &HISTORY_STRIDE, &VTU_STRIDE, &RELAXATION, &PTC_CONTROLLER, &GRID_SEQUENCE];
+pub static PARAMS: &[&ParamDef] = &[
+    &METHOD,
+    &ALPHA,
+    &BETA,
+    &R_TOL_INITIAL,
+    &U_TOL_INITIAL,
+    &R_TOL,
+    &U_TOL,
+    &NR_MAX_ITER,
+    &MAX_STEPS,
+    &NEWTON_PHASE,
+    &LINE_SEARCH,
+    &MAX_WALL_S,
+    &HISTORY_STRIDE,
+    &VTU_STRIDE,
+    &RELAXATION,
+    &PTC_CONTROLLER,
+    &GRID_SEQUENCE,
+];
 
 #[cfg(test)]
 mod tests {
@@ -482,7 +519,10 @@ mod tests {
         let mut p = Params::defaults(SceneKind::Shear);
         p.set(&METHOD, Value::Text(Method::Hybrid.name()));
         let d = SolverSettings::from_params(&p);
-        assert_eq!((d.hybrid.relaxation, d.hybrid.newton, d.ptc_controller), (Damping::Kinetic, NewtonPhase::Newton, PtcController::Ratio));
+        assert_eq!(
+            (d.hybrid.relaxation, d.hybrid.newton, d.ptc_controller),
+            (Damping::Kinetic, NewtonPhase::Newton, PtcController::Ratio)
+        );
         for v in Damping::ALL {
             p.set(&RELAXATION, Value::Text(v.name()));
             assert_eq!(SolverSettings::from_params(&p).hybrid.relaxation, v);

@@ -50,9 +50,22 @@ struct Step {
 
 /// Run the trust-region Newton from `state` to a stable equilibrium with R ≤ r_tol; accepted
 /// steps are counted as Newton iterations, bounded by `max_steps`.
-pub fn solve<P: Problem>(ev: &mut Counted<P>, r_tol: f64, mass_safety: f64, max_steps: usize, state: &mut State, exec: &mut Executor) {
+pub fn solve<P: Problem>(
+    ev: &mut Counted<P>,
+    r_tol: f64,
+    mass_safety: f64,
+    max_steps: usize,
+    state: &mut State,
+    exec: &mut Executor,
+) {
     state.apply_prescribed(ev.model(), ev.load_factor());
-    let rules = PhaseRules { r_tol, max_iterations: max_steps, reject_unstable: false, initial_shift: INITIAL_SHIFT, mass_safety };
+    let rules = PhaseRules {
+        r_tol,
+        max_iterations: max_steps,
+        reject_unstable: false,
+        initial_shift: INITIAL_SHIFT,
+        mass_safety,
+    };
     let end = phase(ev, state, &rules, exec);
     if let PhaseEnd::Converged(inertia) = end {
         exec.report.final_inertia = Some(inertia);
@@ -95,7 +108,13 @@ pub fn phase<P: Problem>(ev: &mut Counted<P>, state: &mut State, rules: &PhaseRu
     let mut sigma = rules.initial_shift;
     let mut iterations = 0;
     // The end at a saddle no step leaves (K's inertia `i`).
-    let at_saddle = |i: Inertia| if reject_unstable { PhaseEnd::Left(SwitchReason::UnstableEquilibrium) } else { PhaseEnd::Converged(i) };
+    let at_saddle = |i: Inertia| {
+        if reject_unstable {
+            PhaseEnd::Left(SwitchReason::UnstableEquilibrium)
+        } else {
+            PhaseEnd::Converged(i)
+        }
+    };
     loop {
         let a = match tangent_iteration(ev, state, exec) {
             Ok(a) => a,
@@ -144,7 +163,10 @@ pub fn phase<P: Problem>(ev: &mut Counted<P>, state: &mut State, rules: &PhaseRu
             } else if rho > 0.75 && step.norm >= 0.8 * delta {
                 radius = Some(GROWTH * delta);
             }
-            let round_off = actual.is_finite() && actual.abs() <= 1e-14 * potential0.abs().max(f64::MIN_POSITIVE) && a.residual <= 1e3 * r_tol && saddle.is_none();
+            let round_off = actual.is_finite()
+                && actual.abs() <= 1e-14 * potential0.abs().max(f64::MIN_POSITIVE)
+                && a.residual <= 1e3 * r_tol
+                && saddle.is_none();
             if (rho > ETA && actual < 0.0 && tr.state.is_finite()) || round_off {
                 let u = ev.displacement_measure(&step.p, &tr.state);
                 *state = tr.state;
@@ -176,7 +198,13 @@ pub fn phase<P: Problem>(ev: &mut Counted<P>, state: &mut State, rules: &PhaseRu
 
 /// Solve min m(p), ‖p‖_M ≤ Δ approximately (module note); `radius` None takes the first
 /// positive definite step and its length as Δ. The workspace's tangent is K at the state.
-fn subproblem<P: Problem>(ev: &mut Counted<P>, mass: &[f64], r: &[f64], radius: &mut Option<f64>, sigma: &mut f64) -> Option<Step> {
+fn subproblem<P: Problem>(
+    ev: &mut Counted<P>,
+    mass: &[f64],
+    r: &[f64],
+    radius: &mut Option<f64>,
+    sigma: &mut f64,
+) -> Option<Step> {
     let model_change = |ev: &Counted<P>, p: &[f64]| -dot(r, p) + 0.5 * dot(p, &ev.tangent_times(p));
     // σ bracket: below `lo` K + σM is indefinite (or ‖p‖ too long), above `hi` ‖p‖ is too short.
     let (mut lo, mut hi) = (0.0f64, f64::INFINITY);
@@ -244,7 +272,13 @@ fn subproblem<P: Problem>(ev: &mut Counted<P>, mass: &[f64], r: &[f64], radius: 
 /// quotient λ = zᵀKz < 0), the sign with rᵀp ≥ 0. Without a radius yet, Δ is
 /// `descent::curvature_length`; the ratio test then sizes it. None when z has no negative
 /// curvature.
-fn curvature_step<P: Problem>(ev: &mut Counted<P>, r: &[f64], z: &[f64], radius: &mut Option<f64>, potential: f64) -> Option<Step> {
+fn curvature_step<P: Problem>(
+    ev: &mut Counted<P>,
+    r: &[f64],
+    z: &[f64],
+    radius: &mut Option<f64>,
+    potential: f64,
+) -> Option<Step> {
     let lambda = dot(z, &ev.tangent_times(z));
     if !(lambda < 0.0) {
         return None;
@@ -259,7 +293,16 @@ fn curvature_step<P: Problem>(ev: &mut Counted<P>, r: &[f64], z: &[f64], radius:
 /// The hard case: p + τz on the boundary ‖p + τz‖_M = Δ, z the lowest eigenvector (‖z‖_M = 1),
 /// with the root τ of the lower model value.
 #[allow(clippy::too_many_arguments)]
-fn hard_case<P: Problem>(ev: &mut Counted<P>, mass: &[f64], p: Vec<f64>, n: f64, delta: f64, s: f64, sigma: &mut f64, model_change: &dyn Fn(&Counted<P>, &[f64]) -> f64) -> Option<Step> {
+fn hard_case<P: Problem>(
+    ev: &mut Counted<P>,
+    mass: &[f64],
+    p: Vec<f64>,
+    n: f64,
+    delta: f64,
+    s: f64,
+    sigma: &mut f64,
+    model_change: &dyn Fn(&Counted<P>, &[f64]) -> f64,
+) -> Option<Step> {
     let (s_mode, z) = lowest_mode(ev, mass, s.max(NEWTON_SHIFT.sqrt()), None)?;
     *sigma = s.max(s_mode);
     let b: f64 = p.iter().zip(&z).zip(mass).map(|((p, z), m)| p * m * z).sum();

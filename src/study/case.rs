@@ -6,7 +6,11 @@ use crate::model::{Model, ModelError};
 use crate::output::parquet::{Cell, HistoryRecord, Record, SCHEMA_VERSION};
 use crate::param::{Kind, Value};
 use crate::post::tension_lines;
-use crate::post::wrinkles::{central_crests, count_and_wavelength, crest_angle, dominant_wavelength, element_stresses, energy_parts, line_profile, prescribed_reaction, prominent_crests, section_profile, wrinkled_fraction, ElementStress, SectionLine};
+use crate::post::wrinkles::{
+    central_crests, count_and_wavelength, crest_angle, dominant_wavelength, element_stresses, energy_parts,
+    line_profile, prescribed_reaction, prominent_crests, section_profile, wrinkled_fraction, ElementStress,
+    SectionLine,
+};
 use crate::scene::membrane::{Loading, Membrane};
 use crate::scene::toggle::Toggle;
 use crate::scene::SceneKind;
@@ -127,7 +131,16 @@ impl CaseMetrics {
 
     /// Add what another solve spent (its counts and wall time) to this row's.
     fn add_spent(&mut self, other: &CaseMetrics) {
-        for (sum, earlier) in [(&mut self.dr_steps, other.dr_steps), (&mut self.nr_iterations, other.nr_iterations), (&mut self.residual_evals, other.residual_evals), (&mut self.tangent_evals, other.tangent_evals), (&mut self.factorizations, other.factorizations), (&mut self.gate_checks, other.gate_checks), (&mut self.switches, other.switches), (&mut self.escapes, other.escapes)] {
+        for (sum, earlier) in [
+            (&mut self.dr_steps, other.dr_steps),
+            (&mut self.nr_iterations, other.nr_iterations),
+            (&mut self.residual_evals, other.residual_evals),
+            (&mut self.tangent_evals, other.tangent_evals),
+            (&mut self.factorizations, other.factorizations),
+            (&mut self.gate_checks, other.gate_checks),
+            (&mut self.switches, other.switches),
+            (&mut self.escapes, other.escapes),
+        ] {
             *sum += earlier;
         }
         self.wall_s += other.wall_s;
@@ -303,7 +316,11 @@ pub fn path_records(case: &Case, path: &[LevelResult]) -> Vec<Record> {
     path.iter()
         .enumerate()
         .map(|(k, l)| {
-            let mut row: Record = vec![("case_id".into(), Cell::Str(Some(case.id.clone()))), ("level".into(), Cell::U64(Some(k as u64))), (column.into(), Cell::F64(Some(l.load)))];
+            let mut row: Record = vec![
+                ("case_id".into(), Cell::Str(Some(case.id.clone()))),
+                ("level".into(), Cell::U64(Some(k as u64))),
+                (column.into(), Cell::F64(Some(l.load))),
+            ];
             row.extend(l.metrics.cells().into_iter().map(|(k, c)| (k.to_string(), c)));
             row
         })
@@ -336,9 +353,19 @@ struct Built {
 
 enum Probe {
     Toggle(Box<crate::scene::toggle::ToggleModel>),
-    Membrane { nx: usize, ny: usize, lx: f64, ly: f64, line: SectionLine },
+    Membrane {
+        nx: usize,
+        ny: usize,
+        lx: f64,
+        ly: f64,
+        line: SectionLine,
+    },
     /// A mesh file: the section segment and the bounding box (min, max) in x, y.
-    Mesh { a: [f64; 2], b: [f64; 2], bounds: ([f64; 2], [f64; 2]) },
+    Mesh {
+        a: [f64; 2],
+        b: [f64; 2],
+        bounds: ([f64; 2], [f64; 2]),
+    },
 }
 
 /// Sides (mm) and section line of a membrane scene (None for the toggle): the line
@@ -352,7 +379,11 @@ pub fn membrane_section(scene: SceneKind, section_at: Option<f64>) -> Option<(f6
     Some((m.lx, m.ly, line))
 }
 
-fn build(params: &crate::param::Params, section_at: Option<f64>, mesh_file: Option<&crate::scene::mesh_file::MeshScene>) -> Result<(Built, f64), CaseError> {
+fn build(
+    params: &crate::param::Params,
+    section_at: Option<f64>,
+    mesh_file: Option<&crate::scene::mesh_file::MeshScene>,
+) -> Result<(Built, f64), CaseError> {
     if let Some(m) = mesh_file {
         let (model, start) = m.build(params)?;
         let bounds = m.bounds();
@@ -386,11 +417,27 @@ fn history_rows(case_id: &str, report: &SolveReport, offset: u64) -> Vec<History
     let mut rows: Vec<HistoryRecord> = report
         .history
         .iter()
-        .map(|h| HistoryRecord { case_id: case_id.into(), step: offset + h.step as u64, phase: h.phase.name(), residual: h.residual, displacement: h.displacement, kinetic_energy: h.kinetic_energy, event: None })
+        .map(|h| HistoryRecord {
+            case_id: case_id.into(),
+            step: offset + h.step as u64,
+            phase: h.phase.name(),
+            residual: h.residual,
+            displacement: h.displacement,
+            kinetic_energy: h.kinetic_energy,
+            event: None,
+        })
         .collect();
     for sw in &report.switches {
         let event = format!("to_{}:{}", sw.to.name(), sw.reason.name());
-        rows.push(HistoryRecord { case_id: case_id.into(), step: offset + sw.step as u64, phase: sw.to.name(), residual: f64::NAN, displacement: f64::NAN, kinetic_energy: f64::NAN, event: Some(event) });
+        rows.push(HistoryRecord {
+            case_id: case_id.into(),
+            step: offset + sw.step as u64,
+            phase: sw.to.name(),
+            residual: f64::NAN,
+            displacement: f64::NAN,
+            kinetic_energy: f64::NAN,
+            event: Some(event),
+        });
     }
     rows.sort_by_key(|r| (r.step, r.event.is_none()));
     rows
@@ -398,7 +445,13 @@ fn history_rows(case_id: &str, report: &SolveReport, offset: u64) -> Vec<History
 
 /// The centre's in-plane state and, for the tension field, the tension line and the wrinkle
 /// estimates (`post::tension_lines`), at the mid-point of the section line.
-fn in_plane_metrics(model: &Model, stresses: &[ElementStress], (nx, ny, lx, ly): (usize, usize, f64, f64), line: SectionLine, row: &mut CaseMetrics) {
+fn in_plane_metrics(
+    model: &Model,
+    stresses: &[ElementStress],
+    (nx, ny, lx, ly): (usize, usize, f64, f64),
+    line: SectionLine,
+    row: &mut CaseMetrics,
+) {
     let (point, line_deg) = match line {
         SectionLine::AtY(y) => ([0.5 * lx, y], 0.0),
         SectionLine::AtX(x) => ([x, 0.5 * ly], 90.0),
@@ -415,7 +468,8 @@ fn in_plane_metrics(model: &Model, stresses: &[ElementStress], (nx, ny, lx, ly):
     row.tension_line_mm = Some(length);
     let m = &model.section.material;
     let bending = m.youngs_modulus * t.powi(3) / (12.0 * (1.0 - m.poisson_ratio * m.poisson_ratio));
-    if let Some(e) = tension_lines::estimates(bending, c.tension, length, c.wrinkling_strain, c.direction_deg, line_deg) {
+    if let Some(e) = tension_lines::estimates(bending, c.tension, length, c.wrinkling_strain, c.direction_deg, line_deg)
+    {
         row.wavelength_estimate_mm = e.wavelength_along_line;
         row.amplitude_estimate_mm = Some(e.amplitude);
     }
@@ -434,7 +488,13 @@ pub fn run_case(case: &Case, section_at: Option<f64>) -> (CaseResult, Option<Cas
     let levels = crate::scene::levels(&case.params);
     let with_path = !case.params.levels(&crate::scene::PATH).is_empty();
     let mut total = CaseMetrics::setup_failed();
-    let mut result = CaseResult { metrics: total.clone(), history: Vec::new(), fields: None, path: Vec::new(), snapshots: Vec::new() };
+    let mut result = CaseResult {
+        metrics: total.clone(),
+        history: Vec::new(),
+        fields: None,
+        path: Vec::new(),
+        snapshots: Vec::new(),
+    };
     let mut carried: Option<(State, State)> = None;
     let mut offset = 0u64;
     let sequence = case.params.usize(&crate::solver::settings::GRID_SEQUENCE);
@@ -451,8 +511,19 @@ pub fn run_case(case: &Case, section_at: Option<f64>) -> (CaseResult, Option<Cas
             None if k == 0 && sequence > 0 => {
                 // The study file refuses the key elsewhere; a case built in code gets an error.
                 let sequenced = match probe {
-                    Probe::Membrane { nx, ny, .. } => sequenced_start(&params, sequence, (nx, ny), &start, &model, load_factor, &case.solver, &mut coarse),
-                    _ => Err(CaseError::GridSequence("[solver] grid_sequence applies to the built-in membranes only".into())),
+                    Probe::Membrane { nx, ny, .. } => sequenced_start(
+                        &params,
+                        sequence,
+                        (nx, ny),
+                        &start,
+                        &model,
+                        load_factor,
+                        &case.solver,
+                        &mut coarse,
+                    ),
+                    _ => Err(CaseError::GridSequence(
+                        "[solver] grid_sequence applies to the built-in membranes only".into(),
+                    )),
                 };
                 match sequenced {
                     Ok(s) => s,
@@ -462,7 +533,8 @@ pub fn run_case(case: &Case, section_at: Option<f64>) -> (CaseResult, Option<Cas
             None => start.clone(),
             Some((previous, previous_start)) => {
                 let mut s = previous;
-                for ((u, a), b) in s.displacement.iter_mut().zip(&start.displacement).zip(&previous_start.displacement) {
+                for ((u, a), b) in s.displacement.iter_mut().zip(&start.displacement).zip(&previous_start.displacement)
+                {
                     for i in 0..3 {
                         u[i] += a[i] - b[i];
                     }
@@ -472,13 +544,23 @@ pub fn run_case(case: &Case, section_at: Option<f64>) -> (CaseResult, Option<Cas
         };
         let report = match solve(&model, &case.solver, &mut state, load_factor) {
             Ok(r) => r,
-            Err(e) => return (CaseResult { metrics: if k == 0 { total } else { result.metrics }, ..result }, Some(e.into())),
+            Err(e) => {
+                return (CaseResult { metrics: if k == 0 { total } else { result.metrics }, ..result }, Some(e.into()))
+            }
         };
         let mut row = CaseMetrics::setup_failed();
         row.threads = case.solver.threads as u64;
         let stresses = measure(&params, &model, &state, &probe, &report, &mut row);
         if k > 0 {
-            result.history.push(HistoryRecord { case_id: case.id.clone(), step: offset, phase: "level", residual: f64::NAN, displacement: f64::NAN, kinetic_energy: f64::NAN, event: Some(format!("level:{k}:{level:?}")) });
+            result.history.push(HistoryRecord {
+                case_id: case.id.clone(),
+                step: offset,
+                phase: "level",
+                residual: f64::NAN,
+                displacement: f64::NAN,
+                kinetic_energy: f64::NAN,
+                event: Some(format!("level:{k}:{level:?}")),
+            });
         }
         result.history.extend(history_rows(&case.id, &report, offset));
         for (step, snapshot) in &report.snapshots {
@@ -491,7 +573,12 @@ pub fn run_case(case: &Case, section_at: Option<f64>) -> (CaseResult, Option<Cas
         summed.add_spent(if k > 0 { &total } else { &coarse });
         total = summed;
         if with_path {
-            result.path.push(LevelResult { load: level, metrics: row.clone(), state: state.clone(), stresses: stresses.clone() });
+            result.path.push(LevelResult {
+                load: level,
+                metrics: row.clone(),
+                state: state.clone(),
+                stresses: stresses.clone(),
+            });
         }
         let go_on = row.converged && state.is_finite();
         result.metrics = total.clone();
@@ -515,7 +602,16 @@ pub fn run_case(case: &Case, section_at: Option<f64>) -> (CaseResult, Option<Cas
 /// an equilibrium of the case's model, reached from another start. Each mesh's solve has the
 /// case's budgets (`max_wall_s` each); what the coarse solves spent is added to `spent`.
 #[allow(clippy::too_many_arguments)]
-fn sequenced_start(params: &crate::param::Params, halvings: usize, (nx, ny): (usize, usize), fine_start: &State, fine: &Model, load_factor: f64, solver: &crate::solver::SolverSettings, spent: &mut CaseMetrics) -> Result<State, CaseError> {
+fn sequenced_start(
+    params: &crate::param::Params,
+    halvings: usize,
+    (nx, ny): (usize, usize),
+    fine_start: &State,
+    fine: &Model,
+    load_factor: f64,
+    solver: &crate::solver::SolverSettings,
+    spent: &mut CaseMetrics,
+) -> Result<State, CaseError> {
     let meshes: Vec<(usize, usize)> = (1..=halvings).rev().map(|k| (nx >> k, ny >> k)).collect();
     if let Some(&(cx, cy)) = meshes.first().filter(|(cx, cy)| *cx < 1 || *cy < 1) {
         return Err(CaseError::GridSequence(format!("[solver] grid_sequence = {halvings} halves the {nx} x {ny} mesh to {cx} x {cy}: fewer than one element along a side")));
@@ -543,7 +639,13 @@ fn sequenced_start(params: &crate::param::Params, halvings: usize, (nx, ny): (us
 /// A mesh's start from a coarser mesh's state (None: its own start): interpolated bilinearly
 /// (`membrane::interpolate_grid`), with the mesh's own constrained DOFs
 /// (`State::take_constrained`) and prescribed edge motion.
-fn interpolated_start(coarser: Option<&(State, (usize, usize))>, start: &State, model: &Model, mesh: (usize, usize), load_factor: f64) -> State {
+fn interpolated_start(
+    coarser: Option<&(State, (usize, usize))>,
+    start: &State,
+    model: &Model,
+    mesh: (usize, usize),
+    load_factor: f64,
+) -> State {
     let mut state = start.clone();
     if let Some((from, from_mesh)) = coarser {
         crate::scene::membrane::interpolate_grid(from, *from_mesh, &mut state, mesh);
@@ -555,7 +657,14 @@ fn interpolated_start(coarser: Option<&(State, (usize, usize))>, start: &State, 
 
 /// The out-of-plane metrics of a sheet from its current z and a section profile; the crest
 /// angle over the middle half of the box (min, max) in x and in y.
-fn wrinkle_metrics(model: &Model, state: &State, z: &[f64], profile: &[(f64, f64)], (lo, hi): ([f64; 2], [f64; 2]), row: &mut CaseMetrics) {
+fn wrinkle_metrics(
+    model: &Model,
+    state: &State,
+    z: &[f64],
+    profile: &[(f64, f64)],
+    (lo, hi): ([f64; 2], [f64; 2]),
+    row: &mut CaseMetrics,
+) {
     row.max_abs_w_mm = Some(z.iter().fold(0.0, |m: f64, w| m.max(w.abs())));
     let (count, wavelength) = count_and_wavelength(profile);
     row.wrinkle_count = Some(count as u64);
@@ -566,7 +675,8 @@ fn wrinkle_metrics(model: &Model, state: &State, z: &[f64], profile: &[(f64, f64
     row.crest_spacing_central_mm = central.spacing;
     row.central_amplitude_mm = central.amplitude;
     row.dominant_wavelength_mm = dominant_wavelength(profile);
-    let (cx, cy, qx, qy) = (0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.25 * (hi[0] - lo[0]), 0.25 * (hi[1] - lo[1]));
+    let (cx, cy, qx, qy) =
+        (0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.25 * (hi[0] - lo[0]), 0.25 * (hi[1] - lo[1]));
     row.crest_angle_deg = crest_angle(model, state, |c| (c[0] - cx).abs() <= qx && (c[1] - cy).abs() <= qy);
 }
 
@@ -581,7 +691,14 @@ fn sheet_metrics(model: &Model, state: &State, stresses: &[ElementStress], row: 
 
 /// Measure a solved state into `row`; returns the element stresses (empty when the state is
 /// not finite).
-fn measure(params: &crate::param::Params, model: &Model, state: &State, probe: &Probe, report: &SolveReport, row: &mut CaseMetrics) -> Vec<ElementStress> {
+fn measure(
+    params: &crate::param::Params,
+    model: &Model,
+    state: &State,
+    probe: &Probe,
+    report: &SolveReport,
+    row: &mut CaseMetrics,
+) -> Vec<ElementStress> {
     row.n_elements = model.elements.len() as u64;
     row.n_dofs = model.dofs.n_free() as u64;
     row.converged = report.converged();
@@ -601,13 +718,23 @@ fn measure(params: &crate::param::Params, model: &Model, state: &State, probe: &
             // The tension field is flat: it has no w to measure (its estimates stand instead).
             if !crate::element::is_tension_field(params) {
                 let z: Vec<f64> = (0..model.mesh.n_nodes()).map(|n| state.position(model, n)[2]).collect();
-                wrinkle_metrics(model, state, &z, &section_profile(&z, *nx, *ny, *lx, *ly, *line), ([0.0, 0.0], [*lx, *ly]), row);
+                wrinkle_metrics(
+                    model,
+                    state,
+                    &z,
+                    &section_profile(&z, *nx, *ny, *lx, *ly, *line),
+                    ([0.0, 0.0], [*lx, *ly]),
+                    row,
+                );
             }
             sheet_metrics(model, state, &stresses, row);
             in_plane_metrics(model, &stresses, (*nx, *ny, *lx, *ly), *line, row);
             if params.scene == SceneKind::Tension {
-                let (t, nu, strain) = (model.section.thickness, model.section.material.poisson_ratio, crate::scene::load(params) / lx);
-                row.cerda_mahadevan_mm = (strain > 0.0).then(|| (2.0 * std::f64::consts::PI * lx * t).sqrt() / (3.0 * (1.0 - nu * nu) * strain).powf(0.25));
+                let (t, nu, strain) =
+                    (model.section.thickness, model.section.material.poisson_ratio, crate::scene::load(params) / lx);
+                row.cerda_mahadevan_mm = (strain > 0.0).then(|| {
+                    (2.0 * std::f64::consts::PI * lx * t).sqrt() / (3.0 * (1.0 - nu * nu) * strain).powf(0.25)
+                });
             }
         }
         Probe::Mesh { a, b, bounds } if finite => {

@@ -23,7 +23,11 @@ fn section_check(v: &Value, scene: SceneKind) -> Result<(), String> {
     let x = checks::float(v);
     let Some((lx, ly)) = scene.sides() else { return Ok(()) };
     let (axis, len) = if scene == SceneKind::Shear { ("y", ly) } else { ("x", lx) };
-    if x.is_finite() && (0.0..=len).contains(&x) { Ok(()) } else { Err(format!("the section {axis} = {x} mm lies outside the sheet [0, {len}]")) }
+    if x.is_finite() && (0.0..=len).contains(&x) {
+        Ok(())
+    } else {
+        Err(format!("the section {axis} = {x} mm lies outside the sheet [0, {len}]"))
+    }
 }
 
 /// Write `fields/<case_id>.nc`.
@@ -66,13 +70,20 @@ pub static SECTION_AT: ParamDef = ParamDef {
 };
 
 /// Write `vtu/<case_id>.vtu` and `cases.pvd` (ParaView).
-pub static VTU: ParamDef = ParamDef { key: "vtu", doc: "write vtu/<case_id>.vtu and cases.pvd for ParaView", default: |_| Value::Bool(false), ..FIELDS };
+pub static VTU: ParamDef = ParamDef {
+    key: "vtu",
+    doc: "write vtu/<case_id>.vtu and cases.pvd for ParaView",
+    default: |_| Value::Bool(false),
+    ..FIELDS
+};
 
 fn section_points(v: &Value, _: SceneKind) -> Result<(), String> {
     match v {
         Value::Levels([]) => Ok(()),
         Value::Levels(p) if p.len() == 4 && p.iter().all(|x| x.is_finite()) && (p[0] != p[2] || p[1] != p[3]) => Ok(()),
-        Value::Levels(p) => Err(format!("expected [x0, y0, x1, y1] (mm), two distinct points, got {} numbers {p:?}", p.len())),
+        Value::Levels(p) => {
+            Err(format!("expected [x0, y0, x1, y1] (mm), two distinct points, got {} numbers {p:?}", p.len()))
+        }
         _ => Ok(()),
     }
 }
@@ -139,7 +150,12 @@ struct Checker<'a> {
 
 impl Checker<'_> {
     fn err(&self, key: &str, span: std::ops::Range<usize>, message: impl Into<String>) -> StudyError {
-        StudyError::Invalid { path: self.path.to_path_buf(), line: line_of(self.text, span.start), key: key.to_string(), message: message.into() }
+        StudyError::Invalid {
+            path: self.path.to_path_buf(),
+            line: line_of(self.text, span.start),
+            key: key.to_string(),
+            message: message.into(),
+        }
     }
 
     /// One TOML scalar as a value of `def`'s kind.
@@ -147,8 +163,12 @@ impl Checker<'_> {
         let key = def.dotted();
         let found = |what: &str| self.err(&key, v.span(), format!("expected {}, found {what}", def.kind.expecting()));
         match (def.kind, v.get_ref()) {
-            (Kind::Float, DeValue::Float(f)) => f.as_str().replace('_', "").parse::<f64>().map(Value::Float).map_err(|_| found("an unreadable float")),
-            (Kind::Float, DeValue::Integer(i)) => i64::from_str_radix(i.as_str(), i.radix()).map(|x| Value::Float(x as f64)).map_err(|_| found("an integer out of range")),
+            (Kind::Float, DeValue::Float(f)) => {
+                f.as_str().replace('_', "").parse::<f64>().map(Value::Float).map_err(|_| found("an unreadable float"))
+            }
+            (Kind::Float, DeValue::Integer(i)) => i64::from_str_radix(i.as_str(), i.radix())
+                .map(|x| Value::Float(x as f64))
+                .map_err(|_| found("an integer out of range")),
             (Kind::UInt, DeValue::Integer(i)) => match i64::from_str_radix(i.as_str(), i.radix()) {
                 Ok(x) if x >= 0 => Ok(Value::UInt(x as u64)),
                 Ok(x) => Err(found(&format!("{x}"))),
@@ -157,23 +177,37 @@ impl Checker<'_> {
             (Kind::Bool, DeValue::Boolean(b)) => Ok(Value::Bool(*b)),
             (Kind::Levels, DeValue::Array(items)) => {
                 if items.is_empty() {
-                    return Err(self.err(&key, v.span(), "an empty list has no level (leave the key out for one solve)"));
+                    return Err(self.err(
+                        &key,
+                        v.span(),
+                        "an empty list has no level (leave the key out for one solve)",
+                    ));
                 }
                 if items.len() > MAX_LEVELS {
-                    return Err(self.err(&key, v.span(), format!("{} levels are more than the {MAX_LEVELS} one case may take", items.len())));
+                    return Err(self.err(
+                        &key,
+                        v.span(),
+                        format!("{} levels are more than the {MAX_LEVELS} one case may take", items.len()),
+                    ));
                 }
                 let mut levels = Vec::with_capacity(items.len());
                 for x in items {
-                    let number = toml_number(x.get_ref()).ok_or_else(|| self.err(&key, x.span(), format!("expected a number as a level, found {}", article(x.get_ref().type_str()))))?;
+                    let number = toml_number(x.get_ref()).ok_or_else(|| {
+                        self.err(
+                            &key,
+                            x.span(),
+                            format!("expected a number as a level, found {}", article(x.get_ref().type_str())),
+                        )
+                    })?;
                     levels.push(number.ok_or_else(|| self.err(&key, x.span(), "an unreadable number"))?);
                 }
                 Ok(Value::levels(levels))
             }
-            (Kind::Choice(names), DeValue::String(s)) => names
-                .iter()
-                .find(|n| **n == s.as_ref())
-                .map(|n| Value::Text(n))
-                .ok_or_else(|| self.err(&key, v.span(), format!("unknown value '{s}' (expected {})", def.kind.expecting()))),
+            (Kind::Choice(names), DeValue::String(s)) => {
+                names.iter().find(|n| **n == s.as_ref()).map(|n| Value::Text(n)).ok_or_else(|| {
+                    self.err(&key, v.span(), format!("unknown value '{s}' (expected {})", def.kind.expecting()))
+                })
+            }
             (_, other) => Err(found(&article(other.type_str()))),
         }
     }
@@ -182,9 +216,13 @@ impl Checker<'_> {
     fn values(&self, def: &ParamDef, v: &Spanned<DeValue>) -> Result<Vec<Value>, StudyError> {
         let key = def.dotted();
         // A list of numbers is one value of a levels parameter; a list of lists, an axis.
-        let axis_of_levels = |items: &[Spanned<DeValue>]| !items.is_empty() && items.iter().all(|x| matches!(x.get_ref(), DeValue::Array(_)));
+        let axis_of_levels = |items: &[Spanned<DeValue>]| {
+            !items.is_empty() && items.iter().all(|x| matches!(x.get_ref(), DeValue::Array(_)))
+        };
         match v.get_ref() {
-            DeValue::Array(items) if def.kind == Kind::Levels && !axis_of_levels(items) => Ok(vec![self.scalar(def, v)?]),
+            DeValue::Array(items) if def.kind == Kind::Levels && !axis_of_levels(items) => {
+                Ok(vec![self.scalar(def, v)?])
+            }
             DeValue::Array(items) => {
                 if def.scope == Scope::Study {
                     return Err(self.err(&key, v.span(), "takes one value for the whole study, not a list"));
@@ -193,13 +231,20 @@ impl Checker<'_> {
                     return Err(self.err(&key, v.span(), "an empty list gives an empty grid"));
                 }
                 if items.len() as u64 > MAX_CASES {
-                    return Err(self.err(&key, v.span(), format!("a list of {} values is more than the {MAX_CASES} cases a study may have", items.len())));
+                    return Err(self.err(
+                        &key,
+                        v.span(),
+                        format!("a list of {} values is more than the {MAX_CASES} cases a study may have", items.len()),
+                    ));
                 }
                 items.iter().map(|x| self.scalar(def, x)).collect()
             }
             DeValue::Table(t) if def.range => {
                 let bound = |name: &str| -> Result<u64, StudyError> {
-                    let (_, x) = t.iter().find(|(k, _)| k.get_ref().as_ref() == name).ok_or_else(|| self.err(&key, v.span(), "a range needs both 'from' and 'to'"))?;
+                    let (_, x) = t
+                        .iter()
+                        .find(|(k, _)| k.get_ref().as_ref() == name)
+                        .ok_or_else(|| self.err(&key, v.span(), "a range needs both 'from' and 'to'"))?;
                     match self.scalar(def, x)? {
                         Value::UInt(n) => Ok(n),
                         _ => Err(self.err(&key, x.span(), "a range bound must be an integer")),
@@ -207,13 +252,21 @@ impl Checker<'_> {
                 };
                 let (from, to) = (bound("from")?, bound("to")?);
                 if let Some((k, _)) = t.iter().find(|(k, _)| !matches!(k.get_ref().as_ref(), "from" | "to")) {
-                    return Err(self.err(&key, k.span(), format!("unknown key '{}' in a range (expected 'from' and 'to')", k.get_ref())));
+                    return Err(self.err(
+                        &key,
+                        k.span(),
+                        format!("unknown key '{}' in a range (expected 'from' and 'to')", k.get_ref()),
+                    ));
                 }
                 if from > to {
                     return Err(self.err(&key, v.span(), format!("inverted range: from = {from} > to = {to}")));
                 }
                 if to - from >= MAX_CASES {
-                    return Err(self.err(&key, v.span(), format!("the range {from}..={to} has more than the {MAX_CASES} cases a study may have")));
+                    return Err(self.err(
+                        &key,
+                        v.span(),
+                        format!("the range {from}..={to} has more than the {MAX_CASES} cases a study may have"),
+                    ));
                 }
                 Ok((from..=to).map(Value::UInt).collect())
             }
@@ -232,32 +285,54 @@ impl Checker<'_> {
             _ => None,
         });
         let Some(file_value) = mesh else {
-            return Err(self.err("mesh.file", 0..0, "scene 'mesh' needs [mesh] file = \"….msh\" (a gmsh MSH 4.1 file, relative to the study file)"));
+            return Err(self.err(
+                "mesh.file",
+                0..0,
+                "scene 'mesh' needs [mesh] file = \"….msh\" (a gmsh MSH 4.1 file, relative to the study file)",
+            ));
         };
         let DeValue::String(name) = file_value.get_ref() else {
-            return Err(self.err("mesh.file", file_value.span(), format!("expected a file name, found {}", article(file_value.get_ref().type_str()))));
+            return Err(self.err(
+                "mesh.file",
+                file_value.span(),
+                format!("expected a file name, found {}", article(file_value.get_ref().type_str())),
+            ));
         };
         let file = self.path.parent().unwrap_or(Path::new(".")).join(name.as_ref());
-        let bytes = std::fs::read(&file).map_err(|e| self.err("mesh.file", file_value.span(), format!("{}: {e}", file.display())))?;
-        let mesh = crate::model::gmsh::read(&bytes).map_err(|e| self.err("mesh.file", file_value.span(), format!("{}: {e}", file.display())))?;
+        let bytes = std::fs::read(&file)
+            .map_err(|e| self.err("mesh.file", file_value.span(), format!("{}: {e}", file.display())))?;
+        let mesh = crate::model::gmsh::read(&bytes)
+            .map_err(|e| self.err("mesh.file", file_value.span(), format!("{}: {e}", file.display())))?;
         let known = |span: std::ops::Range<usize>, key: &str, group: &str| -> Result<(), StudyError> {
             if mesh.groups.contains_key(group) {
                 return Ok(());
             }
             let names: Vec<&str> = mesh.groups.keys().map(String::as_str).collect();
-            Err(self.err(key, span, format!("{} has no physical group '{group}' (it has: {})", file.display(), if names.is_empty() { "none".to_string() } else { names.join(", ") })))
+            Err(self.err(
+                key,
+                span,
+                format!(
+                    "{} has no physical group '{group}' (it has: {})",
+                    file.display(),
+                    if names.is_empty() { "none".to_string() } else { names.join(", ") }
+                ),
+            ))
         };
         let entries = |name: &str| -> Result<Vec<&Spanned<DeValue>>, StudyError> {
             match table(name) {
                 None => Ok(Vec::new()),
                 Some(v) => match v.get_ref() {
-                    DeValue::Array(items) if items.iter().all(|t| matches!(t.get_ref(), DeValue::Table(_))) => Ok(items.iter().collect()),
+                    DeValue::Array(items) if items.iter().all(|t| matches!(t.get_ref(), DeValue::Table(_))) => {
+                        Ok(items.iter().collect())
+                    }
                     _ => Err(self.err(name, v.span(), format!("expected [[{name}]] tables"))),
                 },
             }
         };
         let number = |key: &str, v: &Spanned<DeValue>| -> Result<f64, StudyError> {
-            let x = toml_number(v.get_ref()).ok_or_else(|| self.err(key, v.span(), format!("expected a number, found {}", article(v.get_ref().type_str()))))?;
+            let x = toml_number(v.get_ref()).ok_or_else(|| {
+                self.err(key, v.span(), format!("expected a number, found {}", article(v.get_ref().type_str())))
+            })?;
             x.filter(|x| x.is_finite()).ok_or_else(|| self.err(key, v.span(), "must be a finite number"))
         };
         // Errors about the supports as a whole point at the first [[support]].
@@ -274,7 +349,13 @@ impl Checker<'_> {
                             known(v.span(), &key("group"), g)?;
                             group = Some(g.to_string());
                         }
-                        other => return Err(self.err(&key("group"), v.span(), format!("expected a group name, found {}", article(other.type_str())))),
+                        other => {
+                            return Err(self.err(
+                                &key("group"),
+                                v.span(),
+                                format!("expected a group name, found {}", article(other.type_str())),
+                            ))
+                        }
                     },
                     "fix" => {
                         let names: Vec<&Spanned<DeValue>> = match v.get_ref() {
@@ -283,7 +364,11 @@ impl Checker<'_> {
                         };
                         for n in names {
                             let DeValue::String(n_str) = n.get_ref() else {
-                                return Err(self.err(&key("fix"), n.span(), "expected \"all\" or a list of: u_x, u_y, u_z, rotations, rot_1, rot_2"));
+                                return Err(self.err(
+                                    &key("fix"),
+                                    n.span(),
+                                    "expected \"all\" or a list of: u_x, u_y, u_z, rotations, rot_1, rot_2",
+                                ));
                             };
                             match n_str.as_ref() {
                                 "all" => fix = [true; 5],
@@ -297,7 +382,11 @@ impl Checker<'_> {
                     }
                     "displace" => {
                         let DeValue::Table(d) = v.get_ref() else {
-                            return Err(self.err(&key("displace"), v.span(), "expected a table such as { u_x = 3.0 } (mm)"));
+                            return Err(self.err(
+                                &key("displace"),
+                                v.span(),
+                                "expected a table such as { u_x = 3.0 } (mm)",
+                            ));
                         };
                         for (dk, dv) in d.iter() {
                             let j = DOF_NAMES[..3].iter().position(|n| *n == dk.get_ref().as_ref()).ok_or_else(|| self.err(&key("displace"), dk.span(), format!("unknown translation '{}' (expected u_x, u_y, u_z; rotations can only be fixed)", dk.get_ref())))?;
@@ -305,20 +394,42 @@ impl Checker<'_> {
                         }
                     }
                     "symmetry" => match v.get_ref() {
-                        DeValue::String(a) if matches!(a.as_ref(), "x" | "y" | "z") => symmetry = Some(["x", "y", "z"].iter().position(|n| *n == a.as_ref()).unwrap_or(0)),
-                        _ => return Err(self.err(&key("symmetry"), v.span(), "expected \"x\", \"y\" or \"z\": the global axis normal to the symmetry plane")),
+                        DeValue::String(a) if matches!(a.as_ref(), "x" | "y" | "z") => {
+                            symmetry = Some(["x", "y", "z"].iter().position(|n| *n == a.as_ref()).unwrap_or(0))
+                        }
+                        _ => {
+                            return Err(self.err(
+                                &key("symmetry"),
+                                v.span(),
+                                "expected \"x\", \"y\" or \"z\": the global axis normal to the symmetry plane",
+                            ))
+                        }
                     },
-                    other => return Err(self.err(&key(other), k.span(), format!("unknown key '{other}' in [[support]] (expected group, fix, displace, symmetry)"))),
+                    other => {
+                        return Err(self.err(
+                            &key(other),
+                            k.span(),
+                            format!("unknown key '{other}' in [[support]] (expected group, fix, displace, symmetry)"),
+                        ))
+                    }
                 }
             }
             let group = group.ok_or_else(|| self.err(&key("group"), 0..0, "a [[support]] needs a group"))?;
             if !fix.iter().any(|f| *f) && displace.iter().all(Option::is_none) && symmetry.is_none() {
-                return Err(self.err(&key("fix"), support_span.clone(), format!("support '{group}' holds nothing: give fix, displace or symmetry")));
+                return Err(self.err(
+                    &key("fix"),
+                    support_span.clone(),
+                    format!("support '{group}' holds nothing: give fix, displace or symmetry"),
+                ));
             }
             supports.push(Support { group, fix, displace, symmetry });
         }
         if supports.is_empty() {
-            return Err(self.err("support", support_span, "scene 'mesh' needs at least one [[support]] (a free sheet has rigid-body motions)"));
+            return Err(self.err(
+                "support",
+                support_span,
+                "scene 'mesh' needs at least one [[support]] (a free sheet has rigid-body motions)",
+            ));
         }
         let mut forces = Vec::new();
         for (i, t) in entries("force")?.into_iter().enumerate() {
@@ -328,18 +439,43 @@ impl Checker<'_> {
             for (k, v) in t.iter() {
                 match (k.get_ref().as_ref(), v.get_ref()) {
                     ("scaled", DeValue::Boolean(b)) => scaled = *b,
-                    ("scaled", _) => return Err(self.err(&key("scaled"), v.span(), "expected a boolean (false: the force is not multiplied by the load factor)")),
+                    ("scaled", _) => {
+                        return Err(self.err(
+                            &key("scaled"),
+                            v.span(),
+                            "expected a boolean (false: the force is not multiplied by the load factor)",
+                        ))
+                    }
                     ("group", DeValue::String(g)) => {
                         known(v.span(), &key("group"), g)?;
                         group = Some(g.to_string());
                     }
-                    ("value", DeValue::Array(items)) if items.len() == 3 => value = Some([number(&key("value"), &items[0])?, number(&key("value"), &items[1])?, number(&key("value"), &items[2])?]),
-                    ("group" | "value", _) => return Err(self.err(&key(k.get_ref()), v.span(), "expected group = \"name\" and value = [f_x, f_y, f_z] (N)")),
-                    (other, _) => return Err(self.err(&key(other), k.span(), format!("unknown key '{other}' in [[force]] (expected group, value, scaled)"))),
+                    ("value", DeValue::Array(items)) if items.len() == 3 => {
+                        value = Some([
+                            number(&key("value"), &items[0])?,
+                            number(&key("value"), &items[1])?,
+                            number(&key("value"), &items[2])?,
+                        ])
+                    }
+                    ("group" | "value", _) => {
+                        return Err(self.err(
+                            &key(k.get_ref()),
+                            v.span(),
+                            "expected group = \"name\" and value = [f_x, f_y, f_z] (N)",
+                        ))
+                    }
+                    (other, _) => {
+                        return Err(self.err(
+                            &key(other),
+                            k.span(),
+                            format!("unknown key '{other}' in [[force]] (expected group, value, scaled)"),
+                        ))
+                    }
                 }
             }
             let group = group.ok_or_else(|| self.err(&key("group"), 0..0, "a [[force]] needs a group"))?;
-            let value = value.ok_or_else(|| self.err(&key("value"), 0..0, "a [[force]] needs value = [f_x, f_y, f_z] (N)"))?;
+            let value =
+                value.ok_or_else(|| self.err(&key("value"), 0..0, "a [[force]] needs value = [f_x, f_y, f_z] (N)"))?;
             forces.push(Force { group, value, scaled });
         }
         let scene = MeshScene { hash: super::grid::fnv1a_bytes(&bytes), file, mesh, supports, forces };
@@ -359,7 +495,11 @@ fn toml_number(v: &DeValue) -> Option<Option<f64>> {
 
 /// "a string", "an integer", … for a TOML type name.
 fn article(type_str: &str) -> String {
-    if type_str.starts_with(['a', 'e', 'i', 'o', 'u']) { format!("an {type_str}") } else { format!("a {type_str}") }
+    if type_str.starts_with(['a', 'e', 'i', 'o', 'u']) {
+        format!("an {type_str}")
+    } else {
+        format!("a {type_str}")
+    }
 }
 
 /// The scenes a parameter applies to, for messages.
@@ -370,7 +510,8 @@ fn scenes_of(def: &ParamDef) -> String {
 impl Study {
     /// Read and validate a study file.
     pub fn load(path: &Path) -> Result<Study, StudyError> {
-        let bytes = std::fs::read(path).map_err(|e| StudyError::Io { path: path.to_path_buf(), message: e.to_string() })?;
+        let bytes =
+            std::fs::read(path).map_err(|e| StudyError::Io { path: path.to_path_buf(), message: e.to_string() })?;
         let text = String::from_utf8(bytes).map_err(|e| {
             let at = e.utf8_error().valid_up_to();
             let line = line_of(std::str::from_utf8(&e.as_bytes()[..at]).unwrap_or(""), at);
@@ -384,30 +525,53 @@ impl Study {
         let doc = DeTable::parse(text).map_err(|e| {
             let mut message = e.message().trim().to_string();
             // The parser's "duplicate key" does not say which: name it from the span.
-            if let Some(span) = e.span().filter(|sp| sp.end <= text.len() && text.is_char_boundary(sp.start) && text.is_char_boundary(sp.end)) {
+            if let Some(span) = e
+                .span()
+                .filter(|sp| sp.end <= text.len() && text.is_char_boundary(sp.start) && text.is_char_boundary(sp.end))
+            {
                 let key = text[span].trim();
                 if message.contains("duplicate") && !key.is_empty() && key.len() < 100 && !key.contains('\n') {
-                    let table = text[..e.span().map_or(0, |s| s.start)].lines().rev().find_map(|l| l.trim().strip_prefix('[').and_then(|t| t.split(']').next()).map(|t| t.trim().trim_matches('[').to_string()));
+                    let table = text[..e.span().map_or(0, |s| s.start)].lines().rev().find_map(|l| {
+                        l.trim()
+                            .strip_prefix('[')
+                            .and_then(|t| t.split(']').next())
+                            .map(|t| t.trim().trim_matches('[').to_string())
+                    });
                     message = match table {
                         Some(t) if !key.starts_with('[') => format!("{message} '{t}.{key}'"),
                         _ => format!("{message} '{key}'"),
                     };
                 }
             }
-            StudyError::Parse { path: path.to_path_buf(), line: e.span().map_or(0, |s| line_of(text, s.start)), message }
+            StudyError::Parse {
+                path: path.to_path_buf(),
+                line: e.span().map_or(0, |s| line_of(text, s.start)),
+                message,
+            }
         })?;
         let c = Checker { path, text };
         let doc = doc.get_ref();
         let top = |key: &str| doc.iter().find(|(k, _)| k.get_ref().as_ref() == key);
         let text_of = |key: &str| -> Result<(String, std::ops::Range<usize>), StudyError> {
-            let (_, v) = top(key).ok_or_else(|| StudyError::Invalid { path: path.to_path_buf(), line: 1, key: key.into(), message: format!("missing key '{key}'") })?;
+            let (_, v) = top(key).ok_or_else(|| StudyError::Invalid {
+                path: path.to_path_buf(),
+                line: 1,
+                key: key.into(),
+                message: format!("missing key '{key}'"),
+            })?;
             match v.get_ref() {
                 DeValue::String(s) => Ok((s.to_string(), v.span())),
                 other => Err(c.err(key, v.span(), format!("expected a string, found {}", article(other.type_str())))),
             }
         };
         let (name, name_span) = text_of("name")?;
-        if name.is_empty() || name.contains(['/', '\\']) || name == "." || name == ".." || name.chars().any(char::is_control) || name.len() > 200 {
+        if name.is_empty()
+            || name.contains(['/', '\\'])
+            || name == "."
+            || name == ".."
+            || name.chars().any(char::is_control)
+            || name.len() > 200
+        {
             return Err(c.err("name", name_span, format!("{name:?} is not a usable folder name (no '/', '\\', control characters, '.', '..'; at most 200 bytes)")));
         }
         let (scene_name, scene_span) = text_of("scene")?;
@@ -455,16 +619,28 @@ impl Study {
                 }
                 let Some(def) = registry.iter().copied().find(|d| d.table == table && d.key == key_name) else {
                     let known: Vec<&str> = registry.iter().filter(|d| d.table == table).map(|d| d.key).collect();
-                    return Err(c.err(&dotted, key.span(), format!("unknown key '{key_name}' in [{table}] (expected one of: {})", known.join(", "))));
+                    return Err(c.err(
+                        &dotted,
+                        key.span(),
+                        format!("unknown key '{key_name}' in [{table}] (expected one of: {})", known.join(", ")),
+                    ));
                 };
                 if !(def.applies)(scene) {
-                    return Err(c.err(&dotted, value.span(), format!("does not apply to scene '{}' (it applies to: {})", scene.name(), scenes_of(def))));
+                    return Err(c.err(
+                        &dotted,
+                        value.span(),
+                        format!("does not apply to scene '{}' (it applies to: {})", scene.name(), scenes_of(def)),
+                    ));
                 }
                 let values = c.values(def, value)?;
                 for (i, x) in values.iter().enumerate() {
                     (def.check)(x, scene).map_err(|m| c.err(&dotted, value.span(), m))?;
                     if values[..i].contains(x) {
-                        return Err(c.err(&dotted, value.span(), format!("the value {} appears twice: two cases would have one id", x.canonical())));
+                        return Err(c.err(
+                            &dotted,
+                            value.span(),
+                            format!("the value {} appears twice: two cases would have one id", x.canonical()),
+                        ));
                     }
                 }
                 given.push((def, values, value.span()));
@@ -473,8 +649,19 @@ impl Study {
 
         // A path sets the case's δ or P (its last level): both given would contradict.
         let load_def = crate::scene::load_param(scene);
-        if let (Some(_), Some((_, _, span))) = (given.iter().find(|(d, _, _)| std::ptr::eq(*d, &crate::scene::PATH)), given.iter().find(|(d, _, _)| std::ptr::eq(*d, load_def))) {
-            return Err(c.err(&load_def.dotted(), span.clone(), format!("give either {} or load.path, not both: a path's last level is the case's {}", load_def.dotted(), load_def.key)));
+        if let (Some(_), Some((_, _, span))) = (
+            given.iter().find(|(d, _, _)| std::ptr::eq(*d, &crate::scene::PATH)),
+            given.iter().find(|(d, _, _)| std::ptr::eq(*d, load_def)),
+        ) {
+            return Err(c.err(
+                &load_def.dotted(),
+                span.clone(),
+                format!(
+                    "give either {} or load.path, not both: a path's last level is the case's {}",
+                    load_def.dotted(),
+                    load_def.key
+                ),
+            ));
         }
 
         // The grid: one axis per case-scope parameter in registry order; parameters sharing
@@ -483,7 +670,12 @@ impl Study {
         for (def, values, _) in given.iter().filter(|(d, _, _)| d.scope == Scope::Study) {
             base.set(def, values[0]);
         }
-        let list = |def: &'static ParamDef| given.iter().find(|(d, _, _)| std::ptr::eq(*d, def)).map_or_else(|| vec![base.value(def)], |(_, v, _)| v.clone());
+        let list = |def: &'static ParamDef| {
+            given
+                .iter()
+                .find(|(d, _, _)| std::ptr::eq(*d, def))
+                .map_or_else(|| vec![base.value(def)], |(_, v, _)| v.clone())
+        };
         let mut axes: Vec<Axis> = Vec::new();
         for def in registry.iter().copied().filter(|d| d.scope == Scope::Case) {
             match def.axis.and_then(|name| axes.iter_mut().find(|a| a.name == Some(name))) {
@@ -504,7 +696,11 @@ impl Study {
                 let (nx, ny) = ((lx / h).round().max(1.0), (ly / h).round().max(1.0));
                 let limit = crate::scene::MAX_ELEMENTS_PER_SIDE as f64;
                 if nx > limit || ny > limit {
-                    return Err(c.err("mesh.element_size", span, format!("{h} mm gives {nx} x {ny} elements, more than {limit} along a side")));
+                    return Err(c.err(
+                        "mesh.element_size",
+                        span,
+                        format!("{h} mm gives {nx} x {ny} elements, more than {limit} along a side"),
+                    ));
                 }
                 pairs.push(vec![Value::UInt(nx as u64), Value::UInt(ny as u64)]);
             }
@@ -513,7 +709,9 @@ impl Study {
             sizes_given = Some(sizes);
         }
         let grid = Grid { scene, axes };
-        grid.count().ok_or_else(|| c.err("grid", 0..0, format!("the grid has more than the {MAX_CASES} cases a study may have")))?;
+        grid.count().ok_or_else(|| {
+            c.err("grid", 0..0, format!("the grid has more than the {MAX_CASES} cases a study may have"))
+        })?;
         // A non-default value that no case can use (e.g. a line search without the hybrid)
         // would silently vanish from the grid: an error instead.
         let cases = grid.expand(&base, None);
@@ -524,16 +722,31 @@ impl Study {
         by_dependence.sort_by_key(|(d, _, _)| std::cmp::Reverse(position(d)));
         for (def, values, span) in by_dependence {
             let default = base.value(def);
-            if values.iter().any(|v| *v != default) && def.scope == Scope::Case && !cases.iter().any(|k| k.params.value(def) != default) {
-                return Err(c.err(&def.dotted(), span.clone(), format!("no case of this study can use it, so no case is left ({})", def.doc)));
+            if values.iter().any(|v| *v != default)
+                && def.scope == Scope::Case
+                && !cases.iter().any(|k| k.params.value(def) != default)
+            {
+                return Err(c.err(
+                    &def.dotted(),
+                    span.clone(),
+                    format!("no case of this study can use it, so no case is left ({})", def.doc),
+                ));
             }
         }
         if base.usize(&crate::solver::settings::VTU_STRIDE) > 0 && !base.bool(&VTU) {
-            let span = given.iter().find(|(d, _, _)| std::ptr::eq(*d, &crate::solver::settings::VTU_STRIDE)).map_or(0..0, |(_, _, s)| s.clone());
+            let span = given
+                .iter()
+                .find(|(d, _, _)| std::ptr::eq(*d, &crate::solver::settings::VTU_STRIDE))
+                .map_or(0..0, |(_, _, s)| s.clone());
             return Err(c.err("output.vtu_stride", span, "writes ParaView files: it needs [output] vtu = true"));
         }
         let mesh_file = if scene == SceneKind::Mesh { Some(std::sync::Arc::new(c.mesh_scene(doc)?)) } else { None };
-        let output = OutputSettings { fields: base.bool(&FIELDS), history: base.bool(&HISTORY), section_at: scene.membrane().is_some().then(|| base.f64(&SECTION_AT)), vtu: base.bool(&VTU) };
+        let output = OutputSettings {
+            fields: base.bool(&FIELDS),
+            history: base.bool(&HISTORY),
+            section_at: scene.membrane().is_some().then(|| base.f64(&SECTION_AT)),
+            vtu: base.bool(&VTU),
+        };
         Ok(Study { name, scene, grid, base, output, element_size: sizes_given, mesh_file, path: path.to_path_buf() })
     }
 
@@ -573,7 +786,9 @@ impl Study {
                     // No path is the key left out (an empty path is refused); with a path,
                     // δ or P is its last level and is left out too.
                     let has_path = self.grid.factor(&crate::scene::PATH).iter().any(|v| *v != Value::Levels(&[]));
-                    if (std::ptr::eq(def, &crate::scene::PATH) && !has_path) || (std::ptr::eq(def, crate::scene::load_param(self.scene)) && has_path) {
+                    if (std::ptr::eq(def, &crate::scene::PATH) && !has_path)
+                        || (std::ptr::eq(def, crate::scene::load_param(self.scene)) && has_path)
+                    {
                         continue;
                     }
                     toml::Value::Array(self.grid.factor(def).iter().map(to_toml).collect())
@@ -591,7 +806,17 @@ impl Study {
             let supports = m.supports.iter().map(|s| {
                 let mut t = toml::Table::new();
                 t.insert("group".into(), toml::Value::String(s.group.clone()));
-                t.insert("fix".into(), toml::Value::Array(DOF_NAMES.iter().zip(s.fix).filter(|(_, f)| *f).map(|(n, _)| toml::Value::String(n.to_string())).collect()));
+                t.insert(
+                    "fix".into(),
+                    toml::Value::Array(
+                        DOF_NAMES
+                            .iter()
+                            .zip(s.fix)
+                            .filter(|(_, f)| *f)
+                            .map(|(n, _)| toml::Value::String(n.to_string()))
+                            .collect(),
+                    ),
+                );
                 let mut d = toml::Table::new();
                 for (n, v) in DOF_NAMES.iter().zip(s.displace) {
                     if let Some(v) = v {
@@ -611,7 +836,10 @@ impl Study {
                 let forces = m.forces.iter().map(|f| {
                     let mut t = toml::Table::new();
                     t.insert("group".into(), toml::Value::String(f.group.clone()));
-                    t.insert("value".into(), toml::Value::Array(f.value.iter().map(|v| toml::Value::Float(*v)).collect()));
+                    t.insert(
+                        "value".into(),
+                        toml::Value::Array(f.value.iter().map(|v| toml::Value::Float(*v)).collect()),
+                    );
                     if !f.scaled {
                         t.insert("scaled".into(), toml::Value::Boolean(false));
                     }
@@ -621,7 +849,11 @@ impl Study {
             }
         }
         let body = toml::to_string(&doc).unwrap_or_default();
-        format!("# Resolved from {} by wrinkle {}; units mm, N, MPa, s.\n{body}", self.path.display().to_string().replace(['\n', '\r'], " "), env!("CARGO_PKG_VERSION"))
+        format!(
+            "# Resolved from {} by wrinkle {}; units mm, N, MPa, s.\n{body}",
+            self.path.display().to_string().replace(['\n', '\r'], " "),
+            env!("CARGO_PKG_VERSION")
+        )
     }
 }
 

@@ -52,7 +52,8 @@ pub static ENERGY_TOL: ParamDef = ParamDef {
 /// `[census] field_tol`.
 pub static FIELD_TOL: ParamDef = ParamDef {
     key: "field_tol",
-    doc: "census of equilibria: ... and their fields to this, relative (membranes: z, mirror image included; toggle: u)",
+    doc:
+        "census of equilibria: ... and their fields to this, relative (membranes: z, mirror image included; toggle: u)",
     default: |_| Value::Float(0.1),
     ..ENERGY_TOL
 };
@@ -63,7 +64,8 @@ pub static PARAMS: &[&ParamDef] = &[&ENERGY_TOL, &FIELD_TOL];
 /// The group of a case: every id parameter but the seed. Its id is `g-` and the FNV-1a hash of
 /// the canonical text, like a case id.
 pub fn group_of(case: &Case) -> (String, String) {
-    let key: Vec<String> = case.parameters().into_iter().filter(|(k, _)| *k != "seed").map(|(k, v)| format!("{k}={v}")).collect();
+    let key: Vec<String> =
+        case.parameters().into_iter().filter(|(k, _)| *k != "seed").map(|(k, v)| format!("{k}={v}")).collect();
     let key = key.join(";");
     (format!("g-{:012x}", fnv1a(&key) >> 16), key)
 }
@@ -91,7 +93,11 @@ pub(crate) fn column_str(df: &DataFrame, name: &str) -> Vec<Option<String>> {
 /// The census field of a case: the membranes' current z, the toggle's displacements.
 fn census_field(out: &Path, study: &Study, id: &str) -> Option<Vec<f64>> {
     let f = read_fields(&out.join("fields").join(format!("{id}.nc"))).ok()?;
-    Some(if study.scene.is_membrane() { f.x.iter().zip(&f.u).map(|(x, u)| x[2] + u[2]).collect() } else { f.u.iter().flatten().copied().collect() })
+    Some(if study.scene.is_membrane() {
+        f.x.iter().zip(&f.u).map(|(x, u)| x[2] + u[2]).collect()
+    } else {
+        f.u.iter().flatten().copied().collect()
+    })
 }
 
 /// What `write` found: groups and states.
@@ -115,8 +121,13 @@ pub fn write(out: &Path, study: &Study) -> Result<EnsembleStats, StudyError> {
     let outcome = column_str(&df, "outcome");
     let energy = column_f64(&df, "strain_energy_mJ");
     let pivots = column_f64(&df, "negative_pivots");
-    let metrics: Vec<(&str, Vec<Option<f64>>)> = metric_columns().into_iter().map(|m| (m, column_f64(&df, m))).collect();
-    let rule = Rule { energy_tol: study.base.f64(&ENERGY_TOL), field_tol: study.base.f64(&FIELD_TOL), mirror: study.scene.is_membrane() };
+    let metrics: Vec<(&str, Vec<Option<f64>>)> =
+        metric_columns().into_iter().map(|m| (m, column_f64(&df, m))).collect();
+    let rule = Rule {
+        energy_tol: study.base.f64(&ENERGY_TOL),
+        field_tol: study.base.f64(&FIELD_TOL),
+        mirror: study.scene.is_membrane(),
+    };
 
     // Rows by group, in seed order (then row order).
     let mut groups: BTreeMap<String, (String, Vec<usize>)> = BTreeMap::new();
@@ -125,11 +136,15 @@ pub fn write(out: &Path, study: &Study) -> Result<EnsembleStats, StudyError> {
         let (gid, key) = group_of(case);
         groups.entry(gid).or_insert_with(|| (key, Vec::new())).1.push(row);
     }
-    let seed_of = |row: usize| ids[row].as_ref().and_then(|id| by_id.get(id)).map_or(0, |c| c.params.u64(&crate::scene::imperfection::SEED));
+    let seed_of = |row: usize| {
+        ids[row].as_ref().and_then(|id| by_id.get(id)).map_or(0, |c| c.params.u64(&crate::scene::imperfection::SEED))
+    };
     for (_, rows) in groups.values_mut() {
         rows.sort_by_key(|&r| (seed_of(r), r));
     }
-    let converged = |row: usize| outcome[row].as_deref().is_some_and(|o| o.starts_with("converged")) && energy[row].is_some_and(f64::is_finite);
+    let converged = |row: usize| {
+        outcome[row].as_deref().is_some_and(|o| o.starts_with("converged")) && energy[row].is_some_and(f64::is_finite)
+    };
 
     let mut group_col: Vec<Option<String>> = vec![None; df.height()];
     let mut state_col: Vec<Option<u64>> = vec![None; df.height()];
@@ -141,8 +156,20 @@ pub fn write(out: &Path, study: &Study) -> Result<EnsembleStats, StudyError> {
         let params = parameter_cells(case(rows[0])).into_iter().filter(|(k, _)| k != "seed");
         // The census of the converged cases.
         let members: Vec<usize> = rows.iter().copied().filter(|&r| converged(r)).collect();
-        let fields: Vec<Option<Vec<f64>>> = if study.output.fields { members.iter().map(|&r| census_field(out, study, ids[r].as_deref().unwrap_or(""))).collect() } else { vec![None; members.len()] };
-        let candidates: Vec<Candidate> = members.iter().zip(&fields).map(|(&r, f)| Candidate { energy: energy[r].unwrap_or(f64::NAN), field: f.as_deref(), negative_pivots: pivots[r].map(|p| p as u64) }).collect();
+        let fields: Vec<Option<Vec<f64>>> = if study.output.fields {
+            members.iter().map(|&r| census_field(out, study, ids[r].as_deref().unwrap_or(""))).collect()
+        } else {
+            vec![None; members.len()]
+        };
+        let candidates: Vec<Candidate> = members
+            .iter()
+            .zip(&fields)
+            .map(|(&r, f)| Candidate {
+                energy: energy[r].unwrap_or(f64::NAN),
+                field: f.as_deref(),
+                negative_pivots: pivots[r].map(|p| p as u64),
+            })
+            .collect();
         let states = census(&candidates, &rule);
         let n_states = states.iter().max().map_or(0, |s| s + 1);
         for (&r, &s) in members.iter().zip(&states) {
@@ -172,7 +199,10 @@ pub fn write(out: &Path, study: &Study) -> Result<EnsembleStats, StudyError> {
             ("share_unstable".into(), share(unstable)),
             ("share_not_converged".into(), share(n - members.len())),
             ("n_states".into(), Cell::U64(Some(n_states as u64))),
-            ("wrinkle_count_histogram".into(), Cell::Str(Some(histogram.iter().map(|(c, k)| format!("{c}:{k}")).collect::<Vec<_>>().join(" ")))),
+            (
+                "wrinkle_count_histogram".into(),
+                Cell::Str(Some(histogram.iter().map(|(c, k)| format!("{c}:{k}")).collect::<Vec<_>>().join(" "))),
+            ),
         ]);
         for (m, values) in &metrics {
             let s = sample(members.iter().filter_map(|&r| values[r]));
@@ -186,10 +216,14 @@ pub fn write(out: &Path, study: &Study) -> Result<EnsembleStats, StudyError> {
         let lowest = candidates.iter().map(|c| c.energy).fold(f64::INFINITY, f64::min);
         for s in 0..n_states {
             let of: Vec<usize> = members.iter().zip(&states).filter(|(_, &t)| t == s).map(|(&r, _)| r).collect();
-            let rep = *of.iter().min_by(|&&a, &&b| energy[a].unwrap_or(f64::NAN).total_cmp(&energy[b].unwrap_or(f64::NAN))).expect("a state has a case");
+            let rep = *of
+                .iter()
+                .min_by(|&&a, &&b| energy[a].unwrap_or(f64::NAN).total_cmp(&energy[b].unwrap_or(f64::NAN)))
+                .expect("a state has a case");
             let value = |name: &str| metrics.iter().find(|(m, _)| *m == name).and_then(|(_, v)| v[rep]);
             let e = energy[rep].unwrap_or(f64::NAN);
-            let mut st: Record = vec![("group".into(), Cell::Str(Some(gid.clone()))), ("state".into(), Cell::U64(Some(s as u64)))];
+            let mut st: Record =
+                vec![("group".into(), Cell::Str(Some(gid.clone()))), ("state".into(), Cell::U64(Some(s as u64)))];
             st.extend(params.clone());
             st.extend([
                 ("n_cases".to_string(), Cell::U64(Some(of.len() as u64))),
@@ -201,7 +235,10 @@ pub fn write(out: &Path, study: &Study) -> Result<EnsembleStats, StudyError> {
                 ("max_abs_w_mm".into(), Cell::F64(value("max_abs_w_mm"))),
                 ("negative_pivots".into(), Cell::U64(pivots[rep].map(|p| p as u64))),
                 ("representative".into(), Cell::Str(ids[rep].clone())),
-                ("seeds".into(), Cell::Str(Some(of.iter().map(|&r| seed_of(r).to_string()).collect::<Vec<_>>().join(" ")))),
+                (
+                    "seeds".into(),
+                    Cell::Str(Some(of.iter().map(|&r| seed_of(r).to_string()).collect::<Vec<_>>().join(" "))),
+                ),
             ]);
             state_records.push(st);
         }
@@ -210,7 +247,8 @@ pub fn write(out: &Path, study: &Study) -> Result<EnsembleStats, StudyError> {
     stats.groups = groups.len();
     let write_records = |name: &str, records: &[Record]| -> Result<(), StudyError> {
         let path = out.join(name);
-        let mut frame = if records.is_empty() { DataFrame::empty() } else { parquet::frame(records).map_err(|e| enc(&path, e))? };
+        let mut frame =
+            if records.is_empty() { DataFrame::empty() } else { parquet::frame(records).map_err(|e| enc(&path, e))? };
         parquet::write(&path, &mut frame)?;
         Ok(())
     };
@@ -232,7 +270,12 @@ pub fn write(out: &Path, study: &Study) -> Result<EnsembleStats, StudyError> {
 }
 
 /// `fields.nc` (one mesh) or `fields_<nx>x<ny>.nc` (one per mesh): the cases with a field file.
-fn write_datasets(out: &Path, df: &DataFrame, by_id: &BTreeMap<String, Case>, state: &[Option<u64>]) -> Result<Vec<PathBuf>, StudyError> {
+fn write_datasets(
+    out: &Path,
+    df: &DataFrame,
+    by_id: &BTreeMap<String, Case>,
+    state: &[Option<u64>],
+) -> Result<Vec<PathBuf>, StudyError> {
     let ids = column_str(df, "case_id");
     let mut meshes: BTreeMap<(usize, usize), Vec<usize>> = BTreeMap::new();
     for (row, id) in ids.iter().enumerate() {
@@ -246,23 +289,57 @@ fn write_datasets(out: &Path, df: &DataFrame, by_id: &BTreeMap<String, Case>, st
     for ((nx, ny), rows) in &meshes {
         let path = out.join(if several { format!("fields_{nx}x{ny}.nc") } else { "fields.nc".to_string() });
         let mut columns: Vec<CaseColumn> = Vec::new();
-        let cells: Vec<Record> = rows.iter().map(|&r| parameter_cells(&by_id[ids[r].as_deref().unwrap_or("")])).collect();
-        columns.push(CaseColumn { name: "case_id".into(), units: "1".into(), coordinate: true, values: rows.iter().map(|&r| CaseValue::Text(ids[r].clone().unwrap_or_default())).collect() });
+        let cells: Vec<Record> =
+            rows.iter().map(|&r| parameter_cells(&by_id[ids[r].as_deref().unwrap_or("")])).collect();
+        columns.push(CaseColumn {
+            name: "case_id".into(),
+            units: "1".into(),
+            coordinate: true,
+            values: rows.iter().map(|&r| CaseValue::Text(ids[r].clone().unwrap_or_default())).collect(),
+        });
         let registry = crate::param::registry();
         for (j, (name, _)) in cells[0].iter().enumerate() {
             let def = registry.iter().find(|d| d.column == Some(name.as_str()));
             let units = def.map_or("1", |d| if d.unit.is_empty() { "1" } else { d.unit });
-            columns.push(CaseColumn { name: name.clone(), units: units.into(), coordinate: true, values: cells.iter().map(|c| CaseValue::of(&c[j].1)).collect() });
+            columns.push(CaseColumn {
+                name: name.clone(),
+                units: units.into(),
+                coordinate: true,
+                values: cells.iter().map(|c| CaseValue::of(&c[j].1)).collect(),
+            });
         }
         let number = |name: &str| column_f64(df, name);
-        for (name, units) in [("strain_energy_mJ", "mJ"), ("wrinkle_count", "1"), ("wavelength_mm", "mm"), ("max_abs_w_mm", "mm"), ("negative_pivots", "1")] {
+        for (name, units) in [
+            ("strain_energy_mJ", "mJ"),
+            ("wrinkle_count", "1"),
+            ("wavelength_mm", "mm"),
+            ("max_abs_w_mm", "mm"),
+            ("negative_pivots", "1"),
+        ] {
             let v = number(name);
-            columns.push(CaseColumn { name: name.into(), units: units.into(), coordinate: false, values: rows.iter().map(|&r| CaseValue::Number(v[r].unwrap_or(f64::NAN))).collect() });
+            columns.push(CaseColumn {
+                name: name.into(),
+                units: units.into(),
+                coordinate: false,
+                values: rows.iter().map(|&r| CaseValue::Number(v[r].unwrap_or(f64::NAN))).collect(),
+            });
         }
-        columns.push(CaseColumn { name: "state".into(), units: "1".into(), coordinate: false, values: rows.iter().map(|&r| CaseValue::Number(state[r].map_or(f64::NAN, |s| s as f64))).collect() });
+        columns.push(CaseColumn {
+            name: "state".into(),
+            units: "1".into(),
+            coordinate: false,
+            values: rows.iter().map(|&r| CaseValue::Number(state[r].map_or(f64::NAN, |s| s as f64))).collect(),
+        });
         let outcome = column_str(df, "outcome");
-        columns.push(CaseColumn { name: "outcome".into(), units: "1".into(), coordinate: false, values: rows.iter().map(|&r| CaseValue::Text(outcome[r].clone().unwrap_or_default())).collect() });
-        write_ensemble(&path, &columns, rows.len(), |i| read_fields(&out.join("fields").join(format!("{}.nc", ids[rows[i]].as_deref().unwrap_or("")))))?;
+        columns.push(CaseColumn {
+            name: "outcome".into(),
+            units: "1".into(),
+            coordinate: false,
+            values: rows.iter().map(|&r| CaseValue::Text(outcome[r].clone().unwrap_or_default())).collect(),
+        });
+        write_ensemble(&path, &columns, rows.len(), |i| {
+            read_fields(&out.join("fields").join(format!("{}.nc", ids[rows[i]].as_deref().unwrap_or(""))))
+        })?;
         written.push(path);
     }
     Ok(written)

@@ -24,12 +24,21 @@ pub struct Axis {
 impl Axis {
     /// The axis of one parameter.
     pub fn new(def: &'static ParamDef, values: Vec<Value>) -> Axis {
-        Axis { name: def.axis, defs: vec![def], points: values.iter().map(|v| vec![*v]).collect(), factors: vec![values] }
+        Axis {
+            name: def.axis,
+            defs: vec![def],
+            points: values.iter().map(|v| vec![*v]).collect(),
+            factors: vec![values],
+        }
     }
 
     /// Add a parameter to a joint axis: the points become the product with its values.
     pub fn push_factor(&mut self, def: &'static ParamDef, values: Vec<Value>) {
-        self.points = self.points.iter().flat_map(|p| values.iter().map(move |v| p.iter().copied().chain([*v]).collect())).collect();
+        self.points = self
+            .points
+            .iter()
+            .flat_map(|p| values.iter().map(move |v| p.iter().copied().chain([*v]).collect()))
+            .collect();
         self.defs.push(def);
         self.factors.push(values);
     }
@@ -65,7 +74,10 @@ impl Case {
     /// The method as shown in reports, with the non-default labelled options
     /// (`hybrid + line search`).
     pub fn method_label(&self) -> String {
-        std::iter::once(self.solver.method.name().to_string()).chain(self.params.labels()).collect::<Vec<_>>().join(" + ")
+        std::iter::once(self.solver.method.name().to_string())
+            .chain(self.params.labels())
+            .collect::<Vec<_>>()
+            .join(" + ")
     }
 
     /// `key=value` pairs in canonical order: the scene, for a mesh file the hashes of its
@@ -123,7 +135,11 @@ impl Grid {
     }
 
     /// Expand into cases in a stable order; `base` holds the study-wide values.
-    pub fn expand(&self, base: &Params, mesh_file: Option<&std::sync::Arc<crate::scene::mesh_file::MeshScene>>) -> Vec<Case> {
+    pub fn expand(
+        &self,
+        base: &Params,
+        mesh_file: Option<&std::sync::Arc<crate::scene::mesh_file::MeshScene>>,
+    ) -> Vec<Case> {
         let total = self.count().unwrap_or(0);
         let mut cases = Vec::new();
         let mut digits = vec![0usize; self.axes.len()];
@@ -145,7 +161,8 @@ impl Grid {
             }
             crate::scene::settle_path(&mut params);
             let solver = SolverSettings::from_params(&params);
-            let mut case = Case { id: String::new(), index, scene: self.scene, params, solver, mesh_file: mesh_file.cloned() };
+            let mut case =
+                Case { id: String::new(), index, scene: self.scene, params, solver, mesh_file: mesh_file.cloned() };
             let canonical: Vec<String> = case.parameters().iter().map(|(k, v)| format!("{k}={v}")).collect();
             case.id = format!("{}-{:012x}", case.solver.method.name(), fnv1a(&canonical.join(";")) >> 16);
             cases.push(case);

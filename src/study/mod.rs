@@ -8,8 +8,8 @@ pub mod grid;
 pub mod report;
 pub mod runner;
 
-pub use config::Study;
 pub use crate::scene::SceneKind;
+pub use config::Study;
 pub use grid::Case;
 pub use runner::{merge, run, RunOptions, RunStats, Shard};
 

@@ -10,12 +10,12 @@
 use super::case::membrane_section;
 use super::config::Study;
 use super::grid::Case;
-use crate::scene::SceneKind;
 use super::StudyError;
 use crate::output::charts::{colour_map, line_chart, Axes, Series};
 use crate::output::netcdf::{read_fields, Fields};
 use crate::output::{parquet, OutputError};
 use crate::post::wrinkles::section_profile;
+use crate::scene::SceneKind;
 use polars::prelude::*;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -57,8 +57,11 @@ fn read_rows(path: &Path) -> Result<BTreeMap<String, Row>, StudyError> {
     let df = parquet::read(path)?;
     let e = |x| polars_err(path, x);
     let ids = df.column("case_id").map_err(e)?.str().map_err(e)?.clone();
-    let f = |name: &str| -> Result<Float64Chunked, StudyError> { Ok(df.column(name).map_err(e)?.f64().map_err(e)?.clone()) };
-    let u = |name: &str| -> Result<UInt64Chunked, StudyError> { Ok(df.column(name).map_err(e)?.u64().map_err(e)?.clone()) };
+    let f = |name: &str| -> Result<Float64Chunked, StudyError> {
+        Ok(df.column(name).map_err(e)?.f64().map_err(e)?.clone())
+    };
+    let u =
+        |name: &str| -> Result<UInt64Chunked, StudyError> { Ok(df.column(name).map_err(e)?.u64().map_err(e)?.clone()) };
     // A column that a summary of an older schema lacks reads as nulls.
     let fo = |name: &str| -> Result<Option<Float64Chunked>, StudyError> {
         match df.column(name) {
@@ -67,7 +70,14 @@ fn read_rows(path: &Path) -> Result<BTreeMap<String, Row>, StudyError> {
         }
     };
     let get = |c: &Option<Float64Chunked>, i: usize| c.as_ref().and_then(|c| c.get(i));
-    let (wf, angle, tension, shear, wl_est, amp_est) = (fo("wrinkled_fraction")?, fo("wrinkle_angle_deg")?, fo("wrinkle_tension_N_per_mm")?, fo("central_shear_N_per_mm")?, fo("wavelength_estimate_mm")?, fo("amplitude_estimate_mm")?);
+    let (wf, angle, tension, shear, wl_est, amp_est) = (
+        fo("wrinkled_fraction")?,
+        fo("wrinkle_angle_deg")?,
+        fo("wrinkle_tension_N_per_mm")?,
+        fo("central_shear_N_per_mm")?,
+        fo("wavelength_estimate_mm")?,
+        fo("amplitude_estimate_mm")?,
+    );
     let outcome = df.column("outcome").map_err(e)?.str().map_err(e)?.clone();
     let (fact, dofs) = (u("factorizations")?, u("n_dofs")?);
     let (dr, nr, ev, wall, maxw, count, wl, en, neg, apex) = (
@@ -174,7 +184,12 @@ fn varying(all: &[&Case]) -> Vec<&'static str> {
 
 /// `k=v` of the parameters in `keys`: a short label.
 fn label_of(c: &Case, keys: &[&str]) -> String {
-    c.parameters().into_iter().filter(|(k, _)| keys.contains(k)).map(|(k, v)| format!("{k}={v}")).collect::<Vec<_>>().join(" ")
+    c.parameters()
+        .into_iter()
+        .filter(|(k, _)| keys.contains(k))
+        .map(|(k, v)| format!("{k}={v}"))
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 /// The paper's hybrid: method hybrid with no labelled option.
@@ -198,7 +213,12 @@ fn load_heading(scene: SceneKind) -> &'static str {
 
 /// A label of a group: its varying parameters.
 fn group_key(case: &Case, exclude: &[&str]) -> String {
-    case.parameters().iter().filter(|(k, _)| !exclude.contains(k)).map(|(k, v)| format!("{k}={v}")).collect::<Vec<_>>().join(" ")
+    case.parameters()
+        .iter()
+        .filter(|(k, _)| !exclude.contains(k))
+        .map(|(k, v)| format!("{k}={v}"))
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 fn short(key: &str) -> String {
@@ -213,7 +233,11 @@ fn current_z(f: &Fields) -> Vec<f64> {
 /// itself: cases equal but for these are one sheet solved with either model.
 fn model_columns() -> Vec<&'static str> {
     use crate::scene::imperfection::{AMPLITUDE, MODE, SEED};
-    [&crate::element::KIND, &crate::element::SLACK_STIFFNESS, &AMPLITUDE, &SEED, &MODE].iter().filter_map(|d| d.column).chain(method_columns()).collect()
+    [&crate::element::KIND, &crate::element::SLACK_STIFFNESS, &AMPLITUDE, &SEED, &MODE]
+        .iter()
+        .filter_map(|d| d.column)
+        .chain(method_columns())
+        .collect()
 }
 
 /// Issue 15's comparison: for every sheet solved with both the shell and the tension-field
@@ -225,7 +249,8 @@ fn models_side_by_side(md: &mut String, done: &[&Case], rows: &BTreeMap<String, 
         sheets.entry(group_key(c, &model_columns())).or_default().push(c);
     }
     let is_tf = |c: &Case| crate::element::is_tension_field(&c.params);
-    let mixed: Vec<&Vec<&Case>> = sheets.values().filter(|m| m.iter().any(|c| is_tf(c)) && m.iter().any(|c| !is_tf(c))).collect();
+    let mixed: Vec<&Vec<&Case>> =
+        sheets.values().filter(|m| m.iter().any(|c| is_tf(c)) && m.iter().any(|c| !is_tf(c))).collect();
     if mixed.is_empty() {
         return;
     }
@@ -239,7 +264,10 @@ fn models_side_by_side(md: &mut String, done: &[&Case], rows: &BTreeMap<String, 
             let r = &rows[&c.id];
             let opt = |v: Option<f64>, p: usize| v.map_or("–".to_string(), |x| format!("{x:.p$}"));
             let (wl, amp) = if is_tf(c) {
-                (r.wavelength_estimate_mm.map_or("–".into(), |x| format!("{x:.1} *est.*")), r.amplitude_estimate_mm.map_or("–".into(), |x| format!("{x:.3} *est.*")))
+                (
+                    r.wavelength_estimate_mm.map_or("–".into(), |x| format!("{x:.1} *est.*")),
+                    r.amplitude_estimate_mm.map_or("–".into(), |x| format!("{x:.3} *est.*")),
+                )
             } else {
                 (opt(r.wavelength_mm, 1), opt(r.max_abs_w_mm, 3))
             };
@@ -270,7 +298,8 @@ pub fn write_report(out: &Path) -> Result<(), StudyError> {
     let rows = read_rows(&out.join("summary.parquet"))?;
     let histories = read_histories(&out.join("history.parquet"))?;
     let plots = out.join("plots");
-    std::fs::create_dir_all(&plots).map_err(|e| StudyError::Unwritable { path: plots.clone(), message: e.to_string() })?;
+    std::fs::create_dir_all(&plots)
+        .map_err(|e| StudyError::Unwritable { path: plots.clone(), message: e.to_string() })?;
     let done: Vec<&Case> = cases.iter().filter(|c| rows.contains_key(&c.id)).collect();
     let fields = |c: &Case| -> Option<Fields> { read_fields(&out.join("fields").join(format!("{}.nc", c.id))).ok() };
     let mut figures: Vec<String> = Vec::new();
@@ -330,7 +359,14 @@ pub fn write_report(out: &Path) -> Result<(), StudyError> {
             if let Some(f) = fields(c) {
                 let name = format!("w_{}.png", c.id);
                 let xy: Vec<(f64, f64)> = f.x.iter().map(|x| (x[0], x[1])).collect();
-                colour_map(&plots.join(&name), &format!("out-of-plane position w, {} (mm)", c.id), "w (mm)", &xy, &f.connectivity, &current_z(&f))?;
+                colour_map(
+                    &plots.join(&name),
+                    &format!("out-of-plane position w, {} (mm)", c.id),
+                    "w (mm)",
+                    &xy,
+                    &f.connectivity,
+                    &current_z(&f),
+                )?;
                 figures.push(name);
             }
         }
@@ -343,7 +379,12 @@ pub fn write_report(out: &Path) -> Result<(), StudyError> {
                 .filter(|c| rows[&c.id].outcome.starts_with("converged"))
                 .filter_map(|c| {
                     let f = fields(c)?;
-                    Some(Series { label: c.method_label(), points: section_profile(&current_z(&f), c.mesh().0, c.mesh().1, lx, ly, line), markers: false, line: true })
+                    Some(Series {
+                        label: c.method_label(),
+                        points: section_profile(&current_z(&f), c.mesh().0, c.mesh().1, lx, ly, line),
+                        markers: false,
+                        line: true,
+                    })
                 })
                 .collect();
             if !series.is_empty() {
@@ -352,7 +393,17 @@ pub fn write_report(out: &Path) -> Result<(), StudyError> {
                     crate::post::wrinkles::SectionLine::AtY(y) => format!("x (mm), section y = {y}"),
                     crate::post::wrinkles::SectionLine::AtX(x) => format!("y (mm), section x = {x}"),
                 };
-                line_chart(&plots.join(&name), &Axes { title: "section profile of w, all methods", x_label: &along, y_label: "w (mm)", log_x: false, log_y: false }, &series)?;
+                line_chart(
+                    &plots.join(&name),
+                    &Axes {
+                        title: "section profile of w, all methods",
+                        x_label: &along,
+                        y_label: "w (mm)",
+                        log_x: false,
+                        log_y: false,
+                    },
+                    &series,
+                )?;
                 figures.push(name);
             }
         }
@@ -362,16 +413,36 @@ pub fn write_report(out: &Path) -> Result<(), StudyError> {
         let mut series = Vec::new();
         for c in members {
             if let Some(h) = histories.get(&c.id) {
-                series.push(Series { label: format!("{} DR", c.solver.method), points: h.iter().filter(|p| !p.2).map(|p| (p.0, p.1)).collect(), markers: false, line: true });
+                series.push(Series {
+                    label: format!("{} DR", c.solver.method),
+                    points: h.iter().filter(|p| !p.2).map(|p| (p.0, p.1)).collect(),
+                    markers: false,
+                    line: true,
+                });
                 let nr: Vec<(f64, f64)> = h.iter().filter(|p| p.2).map(|p| (p.0, p.1)).collect();
                 if !nr.is_empty() {
-                    series.push(Series { label: format!("{} NR", c.solver.method), points: nr, markers: true, line: false });
+                    series.push(Series {
+                        label: format!("{} NR", c.solver.method),
+                        points: nr,
+                        markers: true,
+                        line: false,
+                    });
                 }
             }
         }
         if !series.is_empty() {
             let name = format!("history_{}.png", short(key));
-            line_chart(&plots.join(&name), &Axes { title: "convergence history", x_label: "step (DR steps + NR iterations)", y_label: "R = |r|^2/|F|^2", log_x: false, log_y: true }, &series)?;
+            line_chart(
+                &plots.join(&name),
+                &Axes {
+                    title: "convergence history",
+                    x_label: "step (DR steps + NR iterations)",
+                    y_label: "R = |r|^2/|F|^2",
+                    log_x: false,
+                    log_y: true,
+                },
+                &series,
+            )?;
             figures.push(name);
         }
     }
@@ -394,7 +465,17 @@ pub fn write_report(out: &Path) -> Result<(), StudyError> {
             .collect();
         let name = "apex_vs_load.png".to_string();
         if !series.is_empty() {
-            line_chart(&plots.join(&name), &Axes { title: "toggle: apex deflection against load, each load from rest", x_label: "apex deflection (mm)", y_label: "P (N)", log_x: false, log_y: false }, &series)?;
+            line_chart(
+                &plots.join(&name),
+                &Axes {
+                    title: "toggle: apex deflection against load, each load from rest",
+                    x_label: "apex deflection (mm)",
+                    y_label: "P (N)",
+                    log_x: false,
+                    log_y: false,
+                },
+                &series,
+            )?;
             figures.push(name);
         }
     }
@@ -419,23 +500,64 @@ pub fn write_report(out: &Path) -> Result<(), StudyError> {
         let norm: f64 = fr.u.iter().flatten().map(|v| v * v).sum::<f64>().sqrt();
         let mut wall: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
         let mut evals: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
-        let _ = writeln!(md, "\n## Speed against accuracy\n\nReference: `{}` (hybrid, r_tol = {:e}). Error = ‖u − u_ref‖₂/‖u_ref‖₂.\n", reference.id, reference.solver.r_tol);
-        let _ = writeln!(md, "| method | r_tol | outcome | error | wall (s) | residual evals |\n|---|---|---|---|---|---|");
+        let _ = writeln!(
+            md,
+            "\n## Speed against accuracy\n\nReference: `{}` (hybrid, r_tol = {:e}). Error = ‖u − u_ref‖₂/‖u_ref‖₂.\n",
+            reference.id, reference.solver.r_tol
+        );
+        let _ =
+            writeln!(md, "| method | r_tol | outcome | error | wall (s) | residual evals |\n|---|---|---|---|---|---|");
         let mut sorted: Vec<&&Case> = members.iter().filter(|c| c.id != reference.id).collect();
-        sorted.sort_by(|a, b| (a.method_label(), -a.solver.r_tol).partial_cmp(&(b.method_label(), -b.solver.r_tol)).unwrap_or(std::cmp::Ordering::Equal));
+        sorted.sort_by(|a, b| {
+            (a.method_label(), -a.solver.r_tol)
+                .partial_cmp(&(b.method_label(), -b.solver.r_tol))
+                .unwrap_or(std::cmp::Ordering::Equal)
+        });
         for c in sorted {
             let Some(f) = fields(c) else { continue };
             let r = &rows[&c.id];
-            let err = (f.u.iter().flatten().zip(fr.u.iter().flatten()).map(|(a, b)| (a - b) * (a - b)).sum::<f64>()).sqrt() / norm;
-            let _ = writeln!(md, "| {} | {:e} | {} | {:.3e} | {:.3} | {} |", c.method_label(), c.solver.r_tol, r.outcome, err, r.wall_s, r.residual_evals);
+            let err = (f.u.iter().flatten().zip(fr.u.iter().flatten()).map(|(a, b)| (a - b) * (a - b)).sum::<f64>())
+                .sqrt()
+                / norm;
+            let _ = writeln!(
+                md,
+                "| {} | {:e} | {} | {:.3e} | {:.3} | {} |",
+                c.method_label(),
+                c.solver.r_tol,
+                r.outcome,
+                err,
+                r.wall_s,
+                r.residual_evals
+            );
             if r.outcome.starts_with("converged") {
                 wall.entry(c.method_label()).or_default().push((r.wall_s, err));
                 evals.entry(c.method_label()).or_default().push((r.residual_evals as f64, err));
             }
         }
-        let (nw, ne) = (format!("speed_accuracy_wall_{}.png", short(key)), format!("speed_accuracy_evals_{}.png", short(key)));
-        line_chart(&plots.join(&nw), &Axes { title: "speed against accuracy (r_tol 1e-4 ... 1e-12)", x_label: "wall time (s)", y_label: "relative displacement error", log_x: true, log_y: true }, &series_by_label(wall))?;
-        line_chart(&plots.join(&ne), &Axes { title: "cost against accuracy (r_tol 1e-4 ... 1e-12)", x_label: "residual evaluations", y_label: "relative displacement error", log_x: true, log_y: true }, &series_by_label(evals))?;
+        let (nw, ne) =
+            (format!("speed_accuracy_wall_{}.png", short(key)), format!("speed_accuracy_evals_{}.png", short(key)));
+        line_chart(
+            &plots.join(&nw),
+            &Axes {
+                title: "speed against accuracy (r_tol 1e-4 ... 1e-12)",
+                x_label: "wall time (s)",
+                y_label: "relative displacement error",
+                log_x: true,
+                log_y: true,
+            },
+            &series_by_label(wall),
+        )?;
+        line_chart(
+            &plots.join(&ne),
+            &Axes {
+                title: "cost against accuracy (r_tol 1e-4 ... 1e-12)",
+                x_label: "residual evaluations",
+                y_label: "relative displacement error",
+                log_x: true,
+                log_y: true,
+            },
+            &series_by_label(evals),
+        )?;
         figures.push(nw);
         figures.push(ne);
     }
@@ -466,10 +588,17 @@ fn series_by_label(by_label: BTreeMap<String, Vec<(f64, f64)>>) -> Vec<Series> {
 /// the median wall time over kinetic DR's of the same seed, and the largest relative energy
 /// difference from kinetic DR's state; figures of the three costs (stable cases only) against
 /// the number of DOFs.
-fn race(md: &mut String, plots: &Path, done: &[&Case], rows: &BTreeMap<String, Row>, figures: &mut Vec<String>) -> Result<(), StudyError> {
+fn race(
+    md: &mut String,
+    plots: &Path,
+    done: &[&Case],
+    rows: &BTreeMap<String, Row>,
+    figures: &mut Vec<String>,
+) -> Result<(), StudyError> {
     use crate::post::statistics::median;
     use crate::solver::Method;
-    let methods: Vec<String> = done.iter().map(|c| c.method_label()).collect::<std::collections::BTreeSet<_>>().into_iter().collect();
+    let methods: Vec<String> =
+        done.iter().map(|c| c.method_label()).collect::<std::collections::BTreeSet<_>>().into_iter().collect();
     if methods.len() < 2 {
         return Ok(());
     }
@@ -489,7 +618,11 @@ fn race(md: &mut String, plots: &Path, done: &[&Case], rows: &BTreeMap<String, R
     for (key, members) in &problems {
         let label = members.first().map_or(key.clone(), |c| label_of(c, &vary));
         let seed = |c: &Case| c.params.u64(&crate::scene::imperfection::SEED);
-        let kinetic: BTreeMap<u64, &Row> = members.iter().filter(|c| c.solver.method == Method::Kinetic && c.params.labels().is_empty()).map(|c| (seed(c), &rows[&c.id])).collect();
+        let kinetic: BTreeMap<u64, &Row> = members
+            .iter()
+            .filter(|c| c.solver.method == Method::Kinetic && c.params.labels().is_empty())
+            .map(|c| (seed(c), &rows[&c.id]))
+            .collect();
         for m in &methods {
             let cases: Vec<&&Case> = members.iter().filter(|c| &c.method_label() == m).collect();
             if cases.is_empty() {
@@ -497,17 +630,40 @@ fn race(md: &mut String, plots: &Path, done: &[&Case], rows: &BTreeMap<String, R
             }
             let rs: Vec<&Row> = cases.iter().map(|c| &rows[&c.id]).collect();
             let n_stable = rs.iter().filter(|r| stable(r)).count();
-            let ratio = median(cases.iter().filter_map(|c| kinetic.get(&seed(c)).map(|k| k.wall_s / rows[&c.id].wall_s)));
+            let ratio =
+                median(cases.iter().filter_map(|c| kinetic.get(&seed(c)).map(|k| k.wall_s / rows[&c.id].wall_s)));
             let de = cases
                 .iter()
-                .filter_map(|c| Some((rows[&c.id].strain_energy_mj? - kinetic.get(&seed(c))?.strain_energy_mj?) / kinetic.get(&seed(c))?.strain_energy_mj?.abs()))
+                .filter_map(|c| {
+                    Some(
+                        (rows[&c.id].strain_energy_mj? - kinetic.get(&seed(c))?.strain_energy_mj?)
+                            / kinetic.get(&seed(c))?.strain_energy_mj?.abs(),
+                    )
+                })
                 .fold(None, |a: Option<f64>, x| Some(a.map_or(x, |a| a.max(x))));
-            let costs = [median(rs.iter().map(|r| r.wall_s)), median(rs.iter().map(|r| r.residual_evals as f64)), median(rs.iter().map(|r| r.factorizations as f64))];
+            let costs = [
+                median(rs.iter().map(|r| r.wall_s)),
+                median(rs.iter().map(|r| r.residual_evals as f64)),
+                median(rs.iter().map(|r| r.factorizations as f64)),
+            ];
             let fmt = |v: Option<f64>, p: usize| v.map_or("–".to_string(), |x| format!("{x:.p$}"));
-            let _ = writeln!(md, "| {label} | {m} | {} ({n_stable}) | {} | {} | {} | {} | {} |", rs.len(), fmt(costs[0], 2), fmt(ratio, 2), fmt(costs[1], 0), fmt(costs[2], 0), de.map_or("–".to_string(), |d| format!("{d:.1e}")));
+            let _ = writeln!(
+                md,
+                "| {label} | {m} | {} ({n_stable}) | {} | {} | {} | {} | {} |",
+                rs.len(),
+                fmt(costs[0], 2),
+                fmt(ratio, 2),
+                fmt(costs[1], 0),
+                fmt(costs[2], 0),
+                de.map_or("–".to_string(), |d| format!("{d:.1e}"))
+            );
             let stable_rows: Vec<&&Row> = rs.iter().filter(|r| stable(r)).collect();
             if let Some(dofs) = median(stable_rows.iter().map(|r| r.n_dofs as f64)) {
-                let values = [median(stable_rows.iter().map(|r| r.wall_s)), median(stable_rows.iter().map(|r| r.residual_evals as f64)), median(stable_rows.iter().map(|r| r.factorizations.max(1) as f64))];
+                let values = [
+                    median(stable_rows.iter().map(|r| r.wall_s)),
+                    median(stable_rows.iter().map(|r| r.residual_evals as f64)),
+                    median(stable_rows.iter().map(|r| r.factorizations.max(1) as f64)),
+                ];
                 for (curve, v) in curves.iter_mut().zip(values) {
                     if let Some(v) = v {
                         curve.entry(m.clone()).or_default().push((dofs, v));
@@ -516,12 +672,20 @@ fn race(md: &mut String, plots: &Path, done: &[&Case], rows: &BTreeMap<String, R
             }
         }
     }
-    let names = [("race_wall.png", "wall time to a stable equilibrium (median over seeds)", "wall time (s)"), ("race_residual_evals.png", "residual evaluations to a stable equilibrium", "residual evaluations"), ("race_factorizations.png", "factorizations to a stable equilibrium", "factorizations")];
+    let names = [
+        ("race_wall.png", "wall time to a stable equilibrium (median over seeds)", "wall time (s)"),
+        ("race_residual_evals.png", "residual evaluations to a stable equilibrium", "residual evaluations"),
+        ("race_factorizations.png", "factorizations to a stable equilibrium", "factorizations"),
+    ];
     for ((name, title, y_label), curve) in names.into_iter().zip(curves) {
         if curve.is_empty() {
             continue;
         }
-        line_chart(&plots.join(name), &Axes { title, x_label: "free DOFs", y_label, log_x: true, log_y: true }, &series_by_label(curve))?;
+        line_chart(
+            &plots.join(name),
+            &Axes { title, x_label: "free DOFs", y_label, log_x: true, log_y: true },
+            &series_by_label(curve),
+        )?;
         figures.push(name.to_string());
     }
     Ok(())
@@ -531,7 +695,13 @@ fn race(md: &mut String, plots: &Path, done: &[&Case], rows: &BTreeMap<String, R
 /// level, the mean ± standard deviation over the seeds of the crest count, the central crest
 /// spacing and amplitude, and the edge reaction; a figure of the crest count along the path
 /// (loading and unloading branches show as two curves when they differ).
-fn load_path(md: &mut String, out: &Path, plots: &Path, done: &[&Case], figures: &mut Vec<String>) -> Result<(), StudyError> {
+fn load_path(
+    md: &mut String,
+    out: &Path,
+    plots: &Path,
+    done: &[&Case],
+    figures: &mut Vec<String>,
+) -> Result<(), StudyError> {
     use super::ensemble::{column_f64, column_str, group_of};
     use crate::post::statistics::sample;
     let file = out.join("path.parquet");
@@ -543,7 +713,14 @@ fn load_path(md: &mut String, out: &Path, plots: &Path, done: &[&Case], figures:
     let by_id: BTreeMap<&str, &Case> = done.iter().map(|c| (c.id.as_str(), *c)).collect();
     let Some(first) = done.first() else { return Ok(()) };
     let load = column_f64(&df, crate::scene::load_param(first.scene).column.unwrap_or("delta_mm"));
-    let metrics = ["crest_count", "crest_count_central", "crest_spacing_central_mm", "central_amplitude_mm", "edge_reaction_N", "strain_energy_mJ"];
+    let metrics = [
+        "crest_count",
+        "crest_count_central",
+        "crest_spacing_central_mm",
+        "central_amplitude_mm",
+        "edge_reaction_N",
+        "strain_energy_mJ",
+    ];
     let values: Vec<Vec<Option<f64>>> = metrics.iter().map(|m| column_f64(&df, m)).collect();
     let (outcome, pivots) = (column_str(&df, "outcome"), column_f64(&df, "negative_pivots"));
     // (group, level) → rows of the cases that reached that level.
@@ -563,7 +740,11 @@ fn load_path(md: &mut String, out: &Path, plots: &Path, done: &[&Case], figures:
     let mut curves: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
     let mut amplitudes: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
     for ((group, k), rows) in &cells {
-        let ok: Vec<usize> = rows.iter().copied().filter(|&r| matches!(outcome[r].as_deref(), Some("converged" | "converged_unstable"))).collect();
+        let ok: Vec<usize> = rows
+            .iter()
+            .copied()
+            .filter(|&r| matches!(outcome[r].as_deref(), Some("converged" | "converged_unstable")))
+            .collect();
         let stable = ok.iter().filter(|&&r| pivots[r] == Some(0.0)).count();
         let stats: Vec<String> = values
             .iter()
@@ -588,8 +769,18 @@ fn load_path(md: &mut String, out: &Path, plots: &Path, done: &[&Case], figures:
         }
     }
     for (file, curves, title, y_label) in [
-        ("load_path_crests.png", &curves, "crests along the load path (mean over seeds)", "crests along the section line"),
-        ("load_path_amplitude.png", &amplitudes, "central amplitude along the load path (mean over seeds)", "central amplitude (mm)"),
+        (
+            "load_path_crests.png",
+            &curves,
+            "crests along the load path (mean over seeds)",
+            "crests along the section line",
+        ),
+        (
+            "load_path_amplitude.png",
+            &amplitudes,
+            "central amplitude along the load path (mean over seeds)",
+            "central amplitude (mm)",
+        ),
     ] {
         if curves.is_empty() {
             continue;
@@ -597,9 +788,18 @@ fn load_path(md: &mut String, out: &Path, plots: &Path, done: &[&Case], figures:
         let series: Vec<crate::output::charts::Series> = curves
             .iter()
             .take(MAX_FIGURES)
-            .map(|(g, points)| crate::output::charts::Series { label: if curves.len() == 1 { "mean over the seeds".into() } else { g.clone() }, points: points.clone(), markers: true, line: true })
+            .map(|(g, points)| crate::output::charts::Series {
+                label: if curves.len() == 1 { "mean over the seeds".into() } else { g.clone() },
+                points: points.clone(),
+                markers: true,
+                line: true,
+            })
             .collect();
-        line_chart(&plots.join(file), &Axes { title, x_label: load_unit, y_label, log_x: false, log_y: false }, &series)?;
+        line_chart(
+            &plots.join(file),
+            &Axes { title, x_label: load_unit, y_label, log_x: false, log_y: false },
+            &series,
+        )?;
         figures.push(file.to_string());
     }
     Ok(())
@@ -617,7 +817,13 @@ fn mean_ci(mean: Option<f64>, ci: Option<f64>, p: usize) -> String {
 /// Issue 13's sections: groups (cases equal but for the seed) with their statistics, the
 /// census of states, histograms, metrics against the swept parameters, and how the means and
 /// state shares settle as seeds are added (`study::ensemble` writes the files read here).
-fn monte_carlo(md: &mut String, out: &Path, plots: &Path, done: &[&Case], figures: &mut Vec<String>) -> Result<(), StudyError> {
+fn monte_carlo(
+    md: &mut String,
+    out: &Path,
+    plots: &Path,
+    done: &[&Case],
+    figures: &mut Vec<String>,
+) -> Result<(), StudyError> {
     use super::ensemble::{column_f64, column_str, group_of};
     use crate::post::statistics::sample;
     let (groups_path, states_path) = (out.join("groups.parquet"), out.join("states.parquet"));
@@ -640,7 +846,14 @@ fn monte_carlo(md: &mut String, out: &Path, plots: &Path, done: &[&Case], figure
     let label: BTreeMap<String, String> = first.iter().map(|(g, c)| (g.clone(), label_of(c, &vary))).collect();
     let gid = column_str(&groups, "group");
     let g = |name: &str| column_f64(&groups, name);
-    let (n, conv, stable, unstable, nc, nstates) = (g("n_cases"), g("n_converged"), g("share_stable"), g("share_unstable"), g("share_not_converged"), g("n_states"));
+    let (n, conv, stable, unstable, nc, nstates) = (
+        g("n_cases"),
+        g("n_converged"),
+        g("share_stable"),
+        g("share_unstable"),
+        g("share_not_converged"),
+        g("n_states"),
+    );
     let hist = column_str(&groups, "wrinkle_count_histogram");
     let stat = |m: &str, i: usize| (g(&format!("{m}_mean"))[i], g(&format!("{m}_ci95"))[i]);
     let _ = writeln!(md, "\n## Monte Carlo: groups\n");
@@ -649,7 +862,8 @@ fn monte_carlo(md: &mut String, out: &Path, plots: &Path, done: &[&Case], figure
     let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|");
     for i in 0..groups.height() {
         let id = gid[i].clone().unwrap_or_default();
-        let (wc, wl, mw, en) = (stat("wrinkle_count", i), stat("wavelength_mm", i), stat("max_abs_w_mm", i), stat("strain_energy_mJ", i));
+        let (wc, wl, mw, en) =
+            (stat("wrinkle_count", i), stat("wavelength_mm", i), stat("max_abs_w_mm", i), stat("strain_energy_mJ", i));
         let _ = writeln!(
             md,
             "| `{id}` | {} | {} | {} | {:.2} / {:.2} / {:.2} | {} | {} | {} | {} | {} | {} |",
@@ -674,7 +888,16 @@ fn monte_carlo(md: &mut String, out: &Path, plots: &Path, done: &[&Case], figure
     let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
     let sg = column_str(&states, "group");
     let s = |name: &str| column_f64(&states, name);
-    let (st, sn, share, above, crests, wl, mw, piv) = (s("state"), s("n_cases"), s("share"), s("energy_above_lowest"), s("wrinkle_count"), s("wavelength_mm"), s("max_abs_w_mm"), s("negative_pivots"));
+    let (st, sn, share, above, crests, wl, mw, piv) = (
+        s("state"),
+        s("n_cases"),
+        s("share"),
+        s("energy_above_lowest"),
+        s("wrinkle_count"),
+        s("wavelength_mm"),
+        s("max_abs_w_mm"),
+        s("negative_pivots"),
+    );
     let seeds = column_str(&states, "seeds");
     let opt = |v: Option<f64>, p: usize| v.map_or("–".to_string(), |x| format!("{x:.p$}"));
     for i in 0..states.height() {
@@ -695,7 +918,11 @@ fn monte_carlo(md: &mut String, out: &Path, plots: &Path, done: &[&Case], figure
     }
     // Per group, in seed order: histograms and running statistics.
     let (rg, rs) = (column_str(&summary, "group"), column_f64(&summary, "seed"));
-    let (rc, re, rstate) = (column_f64(&summary, "wrinkle_count"), column_f64(&summary, "strain_energy_mJ"), column_f64(&summary, "state"));
+    let (rc, re, rstate) = (
+        column_f64(&summary, "wrinkle_count"),
+        column_f64(&summary, "strain_energy_mJ"),
+        column_f64(&summary, "state"),
+    );
     let mut convergence = String::new();
     for (k, id) in gid.iter().flatten().enumerate().take(MAX_FIGURES) {
         let mut rows: Vec<usize> = (0..summary.height()).filter(|&r| rg[r].as_deref() == Some(id.as_str())).collect();
@@ -715,7 +942,17 @@ fn monte_carlo(md: &mut String, out: &Path, plots: &Path, done: &[&Case], figure
         if !counts.is_empty() {
             let name = format!("mc_crests_{tag}.png");
             let pts: Vec<(f64, f64)> = counts.iter().map(|(c, k)| (*c as f64, *k as f64)).collect();
-            line_chart(&plots.join(&name), &Axes { title: &format!("crest count over the seeds, {lbl}"), x_label: "crests along the section", y_label: "cases", log_x: false, log_y: false }, &[Series { label: id.clone(), points: pts, markers: true, line: true }])?;
+            line_chart(
+                &plots.join(&name),
+                &Axes {
+                    title: &format!("crest count over the seeds, {lbl}"),
+                    x_label: "crests along the section",
+                    y_label: "cases",
+                    log_x: false,
+                    log_y: false,
+                },
+                &[Series { label: id.clone(), points: pts, markers: true, line: true }],
+            )?;
             figures.push(name);
         }
         if energies.len() >= 2 {
@@ -726,9 +963,20 @@ fn monte_carlo(md: &mut String, out: &Path, plots: &Path, done: &[&Case], figure
             for e in &energies {
                 h[(((e - lo) / width) as usize).min(bins - 1)] += 1;
             }
-            let pts: Vec<(f64, f64)> = h.iter().enumerate().map(|(b, k)| (lo + (b as f64 + 0.5) * width, *k as f64)).collect();
+            let pts: Vec<(f64, f64)> =
+                h.iter().enumerate().map(|(b, k)| (lo + (b as f64 + 0.5) * width, *k as f64)).collect();
             let name = format!("mc_energy_{tag}.png");
-            line_chart(&plots.join(&name), &Axes { title: &format!("strain energy over the seeds, {lbl}"), x_label: "strain energy (mJ)", y_label: "cases", log_x: false, log_y: false }, &[Series { label: id.clone(), points: pts, markers: true, line: true }])?;
+            line_chart(
+                &plots.join(&name),
+                &Axes {
+                    title: &format!("strain energy over the seeds, {lbl}"),
+                    x_label: "strain energy (mJ)",
+                    y_label: "cases",
+                    log_x: false,
+                    log_y: false,
+                },
+                &[Series { label: id.clone(), points: pts, markers: true, line: true }],
+            )?;
             figures.push(name);
         }
         // Running mean ± CI of the crest count, and the running share of state 0.
@@ -750,25 +998,61 @@ fn monte_carlo(md: &mut String, out: &Path, plots: &Path, done: &[&Case], figure
                 Series { label: "+ 95 % CI".into(), points: upper.clone(), markers: false, line: true },
                 Series { label: "- 95 % CI".into(), points: lower.clone(), markers: false, line: true },
             ];
-            line_chart(&plots.join(&name), &Axes { title: &format!("crest count as seeds are added, {lbl}"), x_label: "seeds (in seed order)", y_label: "crests", log_x: false, log_y: false }, &series)?;
+            line_chart(
+                &plots.join(&name),
+                &Axes {
+                    title: &format!("crest count as seeds are added, {lbl}"),
+                    x_label: "seeds (in seed order)",
+                    y_label: "crests",
+                    log_x: false,
+                    log_y: false,
+                },
+                &series,
+            )?;
             figures.push(name);
             let name = format!("mc_state_share_{tag}.png");
-            line_chart(&plots.join(&name), &Axes { title: &format!("share of the lowest state as seeds are added, {lbl}"), x_label: "seeds (in seed order)", y_label: "share of state 0", log_x: false, log_y: false }, &[Series { label: "state 0".into(), points: share0.clone(), markers: false, line: true }])?;
+            line_chart(
+                &plots.join(&name),
+                &Axes {
+                    title: &format!("share of the lowest state as seeds are added, {lbl}"),
+                    x_label: "seeds (in seed order)",
+                    y_label: "share of state 0",
+                    log_x: false,
+                    log_y: false,
+                },
+                &[Series { label: "state 0".into(), points: share0.clone(), markers: false, line: true }],
+            )?;
             figures.push(name);
         }
         let at = |m: usize| -> String {
             let i = mean.iter().position(|p| p.0 as usize == m);
             match i {
-                Some(i) => format!("{:.2} ± {:.2}, {:.2}", mean[i].1, upper[i].1 - mean[i].1, share0.iter().find(|p| p.0 as usize == m).map_or(f64::NAN, |p| p.1)),
+                Some(i) => format!(
+                    "{:.2} ± {:.2}, {:.2}",
+                    mean[i].1,
+                    upper[i].1 - mean[i].1,
+                    share0.iter().find(|p| p.0 as usize == m).map_or(f64::NAN, |p| p.1)
+                ),
                 None => "–".into(),
             }
         };
-        let _ = writeln!(convergence, "| `{id}` | {lbl} | {} | {} | {} | {} | {} |", at(5), at(10), at(20), at(40), at(rows.len()));
+        let _ = writeln!(
+            convergence,
+            "| `{id}` | {lbl} | {} | {} | {} | {} | {} |",
+            at(5),
+            at(10),
+            at(20),
+            at(40),
+            at(rows.len())
+        );
     }
     if !convergence.is_empty() {
         let _ = writeln!(md, "\n## Monte Carlo: convergence\n");
         let _ = writeln!(md, "Mean crest count ± 95 % CI, and the share of the lowest state, after the first n seeds (in seed order). The interval narrows as 1/√n; when it is below the resolution you need, enough seeds have run.\n");
-        let _ = writeln!(md, "| group | parameters | n = 5 | n = 10 | n = 20 | n = 40 | all |\n|---|---|---|---|---|---|---|");
+        let _ = writeln!(
+            md,
+            "| group | parameters | n = 5 | n = 10 | n = 20 | n = 40 | all |\n|---|---|---|---|---|---|---|"
+        );
         md.push_str(&convergence);
     }
     // Metrics against each swept numeric parameter, one series per other combination.
@@ -779,12 +1063,15 @@ fn monte_carlo(md: &mut String, out: &Path, plots: &Path, done: &[&Case], figure
             continue;
         }
         let others: Vec<&str> = vary.iter().copied().filter(|k| k != key).collect();
-        for (metric, unit) in [("wavelength_mm", "wavelength (mm)"), ("wrinkle_count", "crests"), ("max_abs_w_mm", "max abs w (mm)")] {
+        for (metric, unit) in
+            [("wavelength_mm", "wavelength (mm)"), ("wrinkle_count", "crests"), ("max_abs_w_mm", "max abs w (mm)")]
+        {
             let (mu, ci) = (g(&format!("{metric}_mean")), g(&format!("{metric}_ci95")));
             let mut by: BTreeMap<String, Vec<(f64, f64, f64)>> = BTreeMap::new();
             for i in 0..groups.height() {
                 let (Some(x), Some(m)) = (xs[i], mu[i]) else { continue };
-                let other = gid[i].as_ref().and_then(|g| first.get(g)).map(|c| label_of(c, &others)).unwrap_or_default();
+                let other =
+                    gid[i].as_ref().and_then(|g| first.get(g)).map(|c| label_of(c, &others)).unwrap_or_default();
                 by.entry(other).or_default().push((x, m, ci[i].unwrap_or(0.0)));
             }
             if by.is_empty() {
@@ -794,12 +1081,37 @@ fn monte_carlo(md: &mut String, out: &Path, plots: &Path, done: &[&Case], figure
             for (other, mut pts) in by {
                 pts.sort_by(|a, b| a.0.total_cmp(&b.0));
                 let name = if other.is_empty() { "mean".to_string() } else { other };
-                series.push(Series { label: name.clone(), points: pts.iter().map(|p| (p.0, p.1)).collect(), markers: true, line: true });
-                series.push(Series { label: format!("{name} + 95 % CI"), points: pts.iter().map(|p| (p.0, p.1 + p.2)).collect(), markers: false, line: true });
-                series.push(Series { label: format!("{name} - 95 % CI"), points: pts.iter().map(|p| (p.0, p.1 - p.2)).collect(), markers: false, line: true });
+                series.push(Series {
+                    label: name.clone(),
+                    points: pts.iter().map(|p| (p.0, p.1)).collect(),
+                    markers: true,
+                    line: true,
+                });
+                series.push(Series {
+                    label: format!("{name} + 95 % CI"),
+                    points: pts.iter().map(|p| (p.0, p.1 + p.2)).collect(),
+                    markers: false,
+                    line: true,
+                });
+                series.push(Series {
+                    label: format!("{name} - 95 % CI"),
+                    points: pts.iter().map(|p| (p.0, p.1 - p.2)).collect(),
+                    markers: false,
+                    line: true,
+                });
             }
             let name = format!("mc_{metric}_vs_{key}.png");
-            line_chart(&plots.join(&name), &Axes { title: &format!("{unit} against {key}, mean over seeds ± 95 % CI"), x_label: key, y_label: unit, log_x: false, log_y: false }, &series)?;
+            line_chart(
+                &plots.join(&name),
+                &Axes {
+                    title: &format!("{unit} against {key}, mean over seeds ± 95 % CI"),
+                    x_label: key,
+                    y_label: unit,
+                    log_x: false,
+                    log_y: false,
+                },
+                &series,
+            )?;
             figures.push(name);
         }
     }

@@ -115,9 +115,11 @@ fn vtu_file(out: &Path, id: &str) -> PathBuf {
 /// the temporary files a killed run left behind (`output::temporary_path`: `.NAME.tmp-PID`).
 pub fn prepare_output(out: &Path) -> Result<(), StudyError> {
     for dir in [out.to_path_buf(), out.join("fields"), out.join("cases"), out.join("plots"), out.join("vtu")] {
-        std::fs::create_dir_all(&dir).map_err(|e| StudyError::Unwritable { path: dir.clone(), message: e.to_string() })?;
+        std::fs::create_dir_all(&dir)
+            .map_err(|e| StudyError::Unwritable { path: dir.clone(), message: e.to_string() })?;
         let probe = dir.join(format!(".write-probe-{}", std::process::id()));
-        std::fs::write(&probe, b"ok").map_err(|e| StudyError::Unwritable { path: dir.clone(), message: e.to_string() })?;
+        std::fs::write(&probe, b"ok")
+            .map_err(|e| StudyError::Unwritable { path: dir.clone(), message: e.to_string() })?;
         let _ = std::fs::remove_file(&probe);
         if let Ok(entries) = std::fs::read_dir(&dir) {
             for e in entries.flatten() {
@@ -137,12 +139,15 @@ fn complete(study: &Study, out: &Path, case: &Case) -> bool {
         && (!study.output.history || history_file(out, &case.id).is_file())
         && (!study.output.fields || fields_file(out, &case.id).is_file())
         && (!study.output.vtu || vtu_file(out, &case.id).is_file())
-        && (case.params.levels(&crate::scene::PATH).is_empty() || (path_file(out, &case.id).is_file() && (!study.output.vtu || out.join("vtu").join(format!("{}.pvd", case.id)).is_file())))
+        && (case.params.levels(&crate::scene::PATH).is_empty()
+            || (path_file(out, &case.id).is_file()
+                && (!study.output.vtu || out.join("vtu").join(format!("{}.pvd", case.id)).is_file())))
 }
 
 /// Attribute names of `scipy.io.netcdf_file` objects (scipy stores global attributes as
 /// attributes of the file object).
-const SCIPY_RESERVED: &[&str] = &["mode", "filename", "fp", "version_byte", "dimensions", "variables", "use_mmap", "maskandscale", "_attributes"];
+const SCIPY_RESERVED: &[&str] =
+    &["mode", "filename", "fp", "version_byte", "dimensions", "variables", "use_mmap", "maskandscale", "_attributes"];
 
 /// The global attribute name of a case parameter that scipy reserves.
 fn netcdf_name(column: &str) -> &'static str {
@@ -164,7 +169,11 @@ fn level_columns(case: &Case, path: &[super::case::LevelResult]) -> Vec<netcdf::
             let name = first[j].0.as_str();
             let values = records.iter().map(|r| netcdf::CaseValue::of(&r[j].1)).collect();
             let coordinate = name == "level" || name == load_column;
-            let units = if name == load_column { load_unit.split_whitespace().next().unwrap_or("1").to_string() } else { unit_of(name) };
+            let units = if name == load_column {
+                load_unit.split_whitespace().next().unwrap_or("1").to_string()
+            } else {
+                unit_of(name)
+            };
             (name != "case_id").then(|| netcdf::CaseColumn { name: name.to_string(), units, coordinate, values })
         })
         .collect()
@@ -178,7 +187,15 @@ fn unit_of(column: &str) -> String {
 
 /// A ParaView series of one case: `vtu/<id>/<file>.vtu` per (time, file, name, state,
 /// stresses) and `vtu/<id>.<extension>` listing them.
-fn write_series<'a>(out: &Path, id: &str, extension: &str, model: &crate::model::Model, entries: impl Iterator<Item = (f64, String, String, &'a crate::model::state::State, &'a [crate::post::wrinkles::ElementStress])>) -> Result<(), OutputError> {
+fn write_series<'a>(
+    out: &Path,
+    id: &str,
+    extension: &str,
+    model: &crate::model::Model,
+    entries: impl Iterator<
+        Item = (f64, String, String, &'a crate::model::state::State, &'a [crate::post::wrinkles::ElementStress]),
+    >,
+) -> Result<(), OutputError> {
     let dir = out.join("vtu").join(id);
     std::fs::create_dir_all(&dir).map_err(|e| OutputError::Io { path: dir.clone(), message: e.to_string() })?;
     let mut series = Vec::new();
@@ -198,7 +215,11 @@ fn write_case(study: &Study, out: &Path, case: &Case, result: &mut CaseResult) -
             // Global attributes are the case parameters, except names that scipy's NetCDF-3
             // reader keeps on its file object (`mode` would overwrite netcdf_file.mode and
             // break xarray's scipy engine on close): those get a prefix.
-            let mut attrs: Vec<(&str, String)> = case.parameters().into_iter().map(|(k, v)| (if SCIPY_RESERVED.contains(&k) { netcdf_name(k) } else { k }, v)).collect();
+            let mut attrs: Vec<(&str, String)> = case
+                .parameters()
+                .into_iter()
+                .map(|(k, v)| (if SCIPY_RESERVED.contains(&k) { netcdf_name(k) } else { k }, v))
+                .collect();
             attrs.insert(0, ("case_id", id.clone()));
             attrs.push(("outcome", result.metrics.outcome.clone()));
             netcdf::write_fields(&fields_file(out, id), model, state, stresses, &attrs)?;
@@ -211,28 +232,36 @@ fn write_case(study: &Study, out: &Path, case: &Case, result: &mut CaseResult) -
     }
     if let (false, Some((model, _, _))) = (result.path.is_empty(), &result.fields) {
         if study.output.fields {
-            let levels: Vec<netcdf::Fields> = result.path.iter().map(|l| netcdf::Fields::of(model, &l.state, &l.stresses)).collect();
+            let levels: Vec<netcdf::Fields> =
+                result.path.iter().map(|l| netcdf::Fields::of(model, &l.state, &l.stresses)).collect();
             netcdf::write_path(&path_fields_file(out, id), &level_columns(case, &result.path), &levels)?;
         }
         if study.output.vtu {
             // vtu/<case_id>/level_<k>.vtu and vtu/<case_id>.pvd, the levels as a series.
             // ParaView orders a series by time: the level index (the load may go back).
-            let levels = result.path.iter().enumerate().map(|(k, l)| (k as f64, format!("level_{k}"), format!("level {k}: {:?}", l.load), &l.state, l.stresses.as_slice()));
+            let levels = result.path.iter().enumerate().map(|(k, l)| {
+                (k as f64, format!("level_{k}"), format!("level {k}: {:?}", l.load), &l.state, l.stresses.as_slice())
+            });
             write_series(out, id, "pvd", model, levels)?;
         }
-        let mut p = parquet::frame(&super::case::path_records(case, &result.path)).map_err(|e| OutputError::Encode { path: path_file(out, id), message: e.to_string() })?;
+        let mut p = parquet::frame(&super::case::path_records(case, &result.path))
+            .map_err(|e| OutputError::Encode { path: path_file(out, id), message: e.to_string() })?;
         parquet::write(&path_file(out, id), &mut p)?;
     }
     if let (true, false, Some((model, _, _))) = (study.output.vtu, result.snapshots.is_empty(), &result.fields) {
         // vtu/<case_id>/step_<n>.vtu and vtu/<case_id>.steps.pvd: the solve as a series.
-        let steps = result.snapshots.iter().map(|(step, state, stresses)| (*step as f64, format!("step_{step}"), format!("step {step}"), state, stresses.as_slice()));
+        let steps = result.snapshots.iter().map(|(step, state, stresses)| {
+            (*step as f64, format!("step_{step}"), format!("step {step}"), state, stresses.as_slice())
+        });
         write_series(out, id, "steps.pvd", model, steps)?;
     }
     if study.output.history {
-        let mut h = parquet::history_frame(&result.history).map_err(|e| OutputError::Encode { path: history_file(out, id), message: e.to_string() })?;
+        let mut h = parquet::history_frame(&result.history)
+            .map_err(|e| OutputError::Encode { path: history_file(out, id), message: e.to_string() })?;
         parquet::write(&history_file(out, id), &mut h)?;
     }
-    let mut s = parquet::frame(&[summary_record(case, &result.metrics)]).map_err(|e| OutputError::Encode { path: summary_file(out, id), message: e.to_string() })?;
+    let mut s = parquet::frame(&[summary_record(case, &result.metrics)])
+        .map_err(|e| OutputError::Encode { path: summary_file(out, id), message: e.to_string() })?;
     parquet::write(&summary_file(out, id), &mut s)
 }
 
@@ -241,23 +270,24 @@ pub fn run(study: &Study, opts: &RunOptions) -> Result<RunStats, StudyError> {
     let t0 = std::time::Instant::now();
     prepare_output(&opts.out)?;
     output::atomic_write_text(&opts.out.join("study.toml"), &study.resolved_toml())?;
-    let cases: Vec<Case> = study
-        .cases()
-        .into_iter()
-        .filter(|c| opts.shard.is_none_or(|s| c.index % s.count == s.index))
-        .collect();
+    let cases: Vec<Case> =
+        study.cases().into_iter().filter(|c| opts.shard.is_none_or(|s| c.index % s.count == s.index)).collect();
     let mut stats = RunStats { selected: cases.len(), ..RunStats::default() };
     let todo: Vec<&Case> = cases.iter().filter(|c| !(opts.resume && complete(study, &opts.out, c))).collect();
     stats.skipped = cases.len() - todo.len();
     let total = todo.len();
     let bar = if !opts.quiet && std::io::stderr().is_terminal() {
         let b = ProgressBar::with_draw_target(Some(total as u64), ProgressDrawTarget::stderr());
-        b.set_style(ProgressStyle::with_template("{bar:30} {pos}/{len} cases  {msg}  [{elapsed_precise}, ETA {eta}]").expect("valid template"));
+        b.set_style(
+            ProgressStyle::with_template("{bar:30} {pos}/{len} cases  {msg}  [{elapsed_precise}, ETA {eta}]")
+                .expect("valid template"),
+        );
         Some(b)
     } else {
         None
     };
-    let (done, failed, running, setup) = (AtomicUsize::new(0), AtomicUsize::new(0), AtomicUsize::new(0), AtomicUsize::new(0));
+    let (done, failed, running, setup) =
+        (AtomicUsize::new(0), AtomicUsize::new(0), AtomicUsize::new(0), AtomicUsize::new(0));
     let write_errors: Mutex<Vec<OutputError>> = Mutex::new(Vec::new());
     let status = |b: &ProgressBar| {
         b.set_message(format!(
@@ -306,7 +336,10 @@ pub fn run(study: &Study, opts: &RunOptions) -> Result<RunStats, StudyError> {
             }
             None if !opts.quiet => {
                 let s = &result.metrics;
-                eprintln!("[{k}/{total}] {} {} ({} DR steps, {} NR iterations, {:.2} s)", case.id, s.outcome, s.dr_steps, s.nr_iterations, s.wall_s);
+                eprintln!(
+                    "[{k}/{total}] {} {} ({} DR steps, {} NR iterations, {:.2} s)",
+                    case.id, s.outcome, s.dr_steps, s.nr_iterations, s.wall_s
+                );
             }
             None => {}
         }
@@ -343,7 +376,12 @@ pub fn run(study: &Study, opts: &RunOptions) -> Result<RunStats, StudyError> {
     stats.ran = total;
     stats.not_converged = failed.load(Ordering::Relaxed);
     stats.setup_failed = setup.load(Ordering::Relaxed);
-    combine(&opts.out, &cases.iter().map(|c| c.id.clone()).collect::<Vec<_>>(), study.output.history, template(study).as_ref())?;
+    combine(
+        &opts.out,
+        &cases.iter().map(|c| c.id.clone()).collect::<Vec<_>>(),
+        study.output.history,
+        template(study).as_ref(),
+    )?;
     super::ensemble::write(&opts.out, study)?;
     if study.output.vtu {
         crate::output::vtu::write_collection(&opts.out, &cases.iter().map(|c| c.id.clone()).collect::<Vec<_>>())?;
@@ -361,16 +399,30 @@ fn template(study: &Study) -> Option<crate::output::parquet::Record> {
     Some(super::case::summary_record(&case, &super::case::CaseMetrics::setup_failed()))
 }
 
-fn combine(out: &Path, ids: &[String], history: bool, template: Option<&crate::output::parquet::Record>) -> Result<(), StudyError> {
-    let enc = |path: PathBuf, e: polars::prelude::PolarsError| StudyError::Output(OutputError::Encode { path, message: e.to_string() });
+fn combine(
+    out: &Path,
+    ids: &[String],
+    history: bool,
+    template: Option<&crate::output::parquet::Record>,
+) -> Result<(), StudyError> {
+    let enc = |path: PathBuf, e: polars::prelude::PolarsError| {
+        StudyError::Output(OutputError::Encode { path, message: e.to_string() })
+    };
     let (summary_path, history_path) = (out.join("summary.parquet"), out.join("history.parquet"));
     // The columns of this build; an empty shard writes them with no row, so that it merges
     // and the report reads it. Files are read and stacked one at a time.
     let summary_schema = match template {
-        Some(t) => Some(parquet::frame(std::slice::from_ref(t)).map_err(|e| enc(summary_path.clone(), e))?.schema().as_ref().clone()),
+        Some(t) => Some(
+            parquet::frame(std::slice::from_ref(t))
+                .map_err(|e| enc(summary_path.clone(), e))?
+                .schema()
+                .as_ref()
+                .clone(),
+        ),
         None => None,
     };
-    let history_schema = parquet::history_frame(&[]).map_err(|e| enc(history_path.clone(), e))?.schema().as_ref().clone();
+    let history_schema =
+        parquet::history_frame(&[]).map_err(|e| enc(history_path.clone(), e))?.schema().as_ref().clone();
     let mut summaries: Option<parquet::Stack> = summary_schema.map(parquet::Stack::new);
     let mut histories = parquet::Stack::new(history_schema);
     for id in ids {
@@ -394,7 +446,10 @@ fn combine(out: &Path, ids: &[String], history: bool, template: Option<&crate::o
         let p = path_file(out, id);
         if p.is_file() {
             let f = parquet::read(&p)?;
-            paths.get_or_insert_with(|| parquet::Stack::new(f.schema().as_ref().clone())).push(f).map_err(|e| enc(p.clone(), e))?;
+            paths
+                .get_or_insert_with(|| parquet::Stack::new(f.schema().as_ref().clone()))
+                .push(f)
+                .map_err(|e| enc(p.clone(), e))?;
         }
     }
     if let Some(stack) = paths {
@@ -418,14 +473,24 @@ pub fn merge(inputs: &[PathBuf], out: &Path, force: bool) -> Result<usize, Study
     let mut studies: Vec<(PathBuf, String)> = Vec::new();
     for dir in inputs {
         let file = dir.join("study.toml");
-        let text = std::fs::read_to_string(&file).map_err(|e| StudyError::Merge(format!("{}: {e} (every input must be the output folder of a run)", file.display())))?;
+        let text = std::fs::read_to_string(&file).map_err(|e| {
+            StudyError::Merge(format!("{}: {e} (every input must be the output folder of a run)", file.display()))
+        })?;
         studies.push((file, text));
     }
     if let Some((first_file, first)) = studies.first() {
         for (file, text) in &studies[1..] {
             if study_body(text) != study_body(first) && !force {
-                let line = study_body(first).lines().zip(study_body(text).lines()).find(|(a, b)| a != b).map_or("(one file is longer)".to_string(), |(a, b)| format!("'{a}' against '{b}'"));
-                return Err(StudyError::Merge(format!("{} and {} are different studies: {line}; use --force to merge them anyway", first_file.display(), file.display())));
+                let line = study_body(first)
+                    .lines()
+                    .zip(study_body(text).lines())
+                    .find(|(a, b)| a != b)
+                    .map_or("(one file is longer)".to_string(), |(a, b)| format!("'{a}' against '{b}'"));
+                return Err(StudyError::Merge(format!(
+                    "{} and {} are different studies: {line}; use --force to merge them anyway",
+                    first_file.display(),
+                    file.display()
+                )));
             }
         }
     }
@@ -435,7 +500,8 @@ pub fn merge(inputs: &[PathBuf], out: &Path, force: bool) -> Result<usize, Study
     for dir in inputs {
         let cases = dir.join("cases");
         let entries = std::fs::read_dir(&cases).map_err(|e| io_err(&cases, e))?;
-        let mut names: Vec<String> = entries.filter_map(|e| e.ok()).map(|e| e.file_name().to_string_lossy().into_owned()).collect();
+        let mut names: Vec<String> =
+            entries.filter_map(|e| e.ok()).map(|e| e.file_name().to_string_lossy().into_owned()).collect();
         names.sort();
         for name in names {
             let Some(id) = name.strip_suffix(".summary.parquet") else { continue };
@@ -444,7 +510,11 @@ pub fn merge(inputs: &[PathBuf], out: &Path, force: bool) -> Result<usize, Study
             }
             let copy = |from: PathBuf, to: PathBuf| -> Result<(), StudyError> {
                 if from.is_file() && from != to {
-                    output::atomic_write(&to, |tmp| std::fs::copy(&from, tmp).map(|_| ()).map_err(|e| OutputError::Io { path: from.clone(), message: e.to_string() }))?;
+                    output::atomic_write(&to, |tmp| {
+                        std::fs::copy(&from, tmp)
+                            .map(|_| ())
+                            .map_err(|e| OutputError::Io { path: from.clone(), message: e.to_string() })
+                    })?;
                 }
                 Ok(())
             };

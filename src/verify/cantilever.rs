@@ -11,7 +11,13 @@ use crate::solver::Newton;
 /// A clamped strip along x (length `l`, width 1, thickness 0.1, E = 1.2e6, ν = 0), nx × 1,
 /// loaded at x = l by a total force `force` and a total moment `moment`, split over the two
 /// tip nodes. Returns the model and the tip node indices.
-pub fn strip(l: f64, nx: usize, force: [f64; 3], moment: [f64; 3], formulation: crate::element::Formulation) -> Result<(Model, [usize; 2]), VerifyError> {
+pub fn strip(
+    l: f64,
+    nx: usize,
+    force: [f64; 3],
+    moment: [f64; 3],
+    formulation: crate::element::Formulation,
+) -> Result<(Model, [usize; 2]), VerifyError> {
     let mesh = rectangle(l, 1.0, nx, 1)?;
     let section = ShellSection::new(Material { youngs_modulus: 1.2e6, poisson_ratio: 0.0, density: 0.0 }, 0.1)?;
     let mut b = ModelBuilder::new(mesh, section);
@@ -36,7 +42,12 @@ fn tip_displacement(state: &State, tip: &[usize; 2]) -> (f64, f64) {
 }
 
 /// Walk the table's load fractions with `substeps` Newton steps per 0.25 and record the tip.
-fn walk(model: &Model, tip: &[usize; 2], fractions: &[f64], substeps: usize) -> Result<Vec<(f64, f64, f64)>, VerifyError> {
+fn walk(
+    model: &Model,
+    tip: &[usize; 2],
+    fractions: &[f64],
+    substeps: usize,
+) -> Result<Vec<(f64, f64, f64)>, VerifyError> {
     let mut newton = Newton::new(model, tight_newton())?;
     let mut state = State::reference(model);
     let mut out = Vec::new();
@@ -62,8 +73,20 @@ pub fn end_shear(formulation: crate::element::Formulation) -> Result<Vec<Row>, V
     for (r, &(lambda, u, w)) in got.iter().enumerate() {
         let ru = t.value(r, "minus_u_tip").ok_or_else(|| VerifyError::Reference("minus_u_tip".into()))?;
         let rw = t.value(r, "w_tip").ok_or_else(|| VerifyError::Reference("w_tip".into()))?;
-        rows.push(Row::relative("cantilever end shear (Sze 3.1)", &format!("tip -u at P/Pmax = {lambda} (16x1)"), ru, u, 0.02));
-        rows.push(Row::relative("cantilever end shear (Sze 3.1)", &format!("tip w at P/Pmax = {lambda} (16x1)"), rw, w, 0.02));
+        rows.push(Row::relative(
+            "cantilever end shear (Sze 3.1)",
+            &format!("tip -u at P/Pmax = {lambda} (16x1)"),
+            ru,
+            u,
+            0.02,
+        ));
+        rows.push(Row::relative(
+            "cantilever end shear (Sze 3.1)",
+            &format!("tip w at P/Pmax = {lambda} (16x1)"),
+            rw,
+            w,
+            0.02,
+        ));
     }
     Ok(rows)
 }
@@ -107,8 +130,22 @@ pub fn roll_up(formulation: crate::element::Formulation) -> Result<Vec<Row>, Ver
     for &(lambda, u, w) in &got {
         let rho = ei / (lambda * m_max);
         let (eu, ew) = (l - rho * (l / rho).sin(), rho * (1.0 - (l / rho).cos()));
-        rows.push(Row::scaled("cantilever roll-up (Sze 3.2)", &format!("tip -u at M/Mmax = {lambda} ({ROLL_UP_NX}x1, error / L)"), eu, u, l, 0.005));
-        rows.push(Row::scaled("cantilever roll-up (Sze 3.2)", &format!("tip w at M/Mmax = {lambda} ({ROLL_UP_NX}x1, error / L)"), ew, w, l, 0.005));
+        rows.push(Row::scaled(
+            "cantilever roll-up (Sze 3.2)",
+            &format!("tip -u at M/Mmax = {lambda} ({ROLL_UP_NX}x1, error / L)"),
+            eu,
+            u,
+            l,
+            0.005,
+        ));
+        rows.push(Row::scaled(
+            "cantilever roll-up (Sze 3.2)",
+            &format!("tip w at M/Mmax = {lambda} ({ROLL_UP_NX}x1, error / L)"),
+            ew,
+            w,
+            l,
+            0.005,
+        ));
     }
     // The table's exact columns agree with the closed form (guards the benchmark definition).
     for r in 0..t.rows.len() {
@@ -117,7 +154,9 @@ pub fn roll_up(formulation: crate::element::Formulation) -> Result<Vec<Row>, Ver
         let exact_u = l - rho * (l / rho).sin();
         let tab = t.value(r, "minus_u_tip_exact").ok_or_else(|| VerifyError::Reference("minus_u_tip_exact".into()))?;
         if (exact_u - tab).abs() > 2e-3 {
-            return Err(VerifyError::Reference(format!("exact -u {exact_u} differs from the table's {tab} at {lambda}")));
+            return Err(VerifyError::Reference(format!(
+                "exact -u {exact_u} differs from the table's {tab} at {lambda}"
+            )));
         }
     }
     Ok(rows)

@@ -53,7 +53,13 @@ fn section(sigma: f64) -> (f64, f64) {
     let h = sigma / panels as f64;
     let (mut x, mut w) = (0.0, 0.0);
     for i in 0..=panels {
-        let c = if i == 0 || i == panels { 1.0 } else if i % 2 == 1 { 4.0 } else { 2.0 };
+        let c = if i == 0 || i == panels {
+            1.0
+        } else if i % 2 == 1 {
+            4.0
+        } else {
+            2.0
+        };
         let t = theta(i as f64 * h);
         x += c * t.cos();
         w += c * t.sin();
@@ -110,7 +116,13 @@ pub fn evaluate(n: usize, angle_deg: f64, formulation: Formulation) -> Result<Co
         .map_err(|(load_factor, report)| VerifyError::NotConverged { load_factor, report: Box::new(report) })?;
     let parts = crate::post::wrinkles::energy_parts(&model, &state);
     let wb = exact_bending_energy(angle);
-    Ok(Corrugation { per_wavelength: WAVELENGTH * n as f64 / SIDE, angle_deg, formulation, total: parts.iter().sum::<f64>() / wb, parts: parts.map(|p| p / wb) })
+    Ok(Corrugation {
+        per_wavelength: WAVELENGTH * n as f64 / SIDE,
+        angle_deg,
+        formulation,
+        total: parts.iter().sum::<f64>() / wb,
+        parts: parts.map(|p| p / wb),
+    })
 }
 
 /// The verification rows (the `wrinkle verify` table), issue 9's targets for every
@@ -127,10 +139,23 @@ pub fn rows(formulation: Formulation) -> Result<Vec<Row>, VerifyError> {
     let mut rows = Vec::new();
     for (n, angle, tol) in [(28, 0.0, 0.08), (28, 45.0, 0.08), (14, 45.0, 0.5)] {
         let c = evaluate(n, angle, formulation)?;
-        let row = Row::relative(&name, &format!("W / W_bend at {angle} deg, {} el./wavelength", c.per_wavelength), 1.0, c.total, tol);
+        let row = Row::relative(
+            &name,
+            &format!("W / W_bend at {angle} deg, {} el./wavelength", c.per_wavelength),
+            1.0,
+            c.total,
+            tol,
+        );
         rows.push(if angle == 0.0 { row } else { mark(row) });
         if n == 28 && angle == 45.0 {
-            rows.push(mark(Row::scaled(&name, &format!("membrane part / W_bend at {angle} deg, {} el./wavelength", c.per_wavelength), 0.0, c.parts[0], 1.0, 0.01)));
+            rows.push(mark(Row::scaled(
+                &name,
+                &format!("membrane part / W_bend at {angle} deg, {} el./wavelength", c.per_wavelength),
+                0.0,
+                c.parts[0],
+                1.0,
+                0.01,
+            )));
         }
     }
     Ok(rows)

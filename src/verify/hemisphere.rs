@@ -16,7 +16,12 @@ pub const RADIUS: f64 = 10.0;
 /// symmetry on x = 0 and y = 0, u_z fixed at `z_node` (the loads are horizontal and
 /// self-equilibrated, so its reaction is zero), an outward load `f` at (R, 0, 0) and an inward
 /// load `f` at (0, R, 0). Returns the model and the two loaded nodes (pulled, pushed).
-pub fn quarter_model(mesh: Mesh, f: f64, z_node: usize, formulation: crate::element::Formulation) -> Result<(Model, usize, usize), VerifyError> {
+pub fn quarter_model(
+    mesh: Mesh,
+    f: f64,
+    z_node: usize,
+    formulation: crate::element::Formulation,
+) -> Result<(Model, usize, usize), VerifyError> {
     let section = ShellSection::new(Material { youngs_modulus: 6.825e7, poisson_ratio: 0.3, density: 0.0 }, 0.04)?;
     let pulled = mesh.nearest_node([RADIUS, 0.0, 0.0]);
     let pushed = mesh.nearest_node([0.0, RADIUS, 0.0]);
@@ -59,11 +64,25 @@ pub fn sze_hemisphere(formulation: crate::element::Formulation) -> Result<Vec<Ro
         .map_err(|(load_factor, report)| VerifyError::NotConverged { load_factor, report: Box::new(report) })?;
     let mut rows = Vec::new();
     for (r, &(lambda, out, inw)) in got.iter().enumerate() {
-        let ro = t.value(r, "pulled_point_outward").ok_or_else(|| VerifyError::Reference("pulled_point_outward".into()))?;
-        let ri = t.value(r, "pushed_point_inward").ok_or_else(|| VerifyError::Reference("pushed_point_inward".into()))?;
+        let ro =
+            t.value(r, "pulled_point_outward").ok_or_else(|| VerifyError::Reference("pulled_point_outward".into()))?;
+        let ri =
+            t.value(r, "pushed_point_inward").ok_or_else(|| VerifyError::Reference("pushed_point_inward".into()))?;
         let b = "hemisphere 18deg hole (Sze 3.4)";
-        rows.push(Row::relative(b, &format!("pulled point outward at P/Pmax = {lambda} ({SZE_HEMISPHERE_N}x{SZE_HEMISPHERE_N})"), ro, out, 0.02));
-        rows.push(Row::relative(b, &format!("pushed point inward at P/Pmax = {lambda} ({SZE_HEMISPHERE_N}x{SZE_HEMISPHERE_N})"), ri, inw, 0.02));
+        rows.push(Row::relative(
+            b,
+            &format!("pulled point outward at P/Pmax = {lambda} ({SZE_HEMISPHERE_N}x{SZE_HEMISPHERE_N})"),
+            ro,
+            out,
+            0.02,
+        ));
+        rows.push(Row::relative(
+            b,
+            &format!("pushed point inward at P/Pmax = {lambda} ({SZE_HEMISPHERE_N}x{SZE_HEMISPHERE_N})"),
+            ri,
+            inw,
+            0.02,
+        ));
     }
     Ok(rows)
 }
@@ -82,8 +101,20 @@ pub fn pinched_hemisphere(formulation: crate::element::Formulation) -> Result<Ve
     newton.linear_step(&mut state, 1.0).map_err(|e| VerifyError::Reference(format!("linear solve: {e}")))?;
     let b = "pinched hemisphere (MacNeal-Harder)";
     Ok(vec![
-        Row::relative(b, &format!("radial displacement, pulled point ({PATCH_N}x{PATCH_N} x 3 patches)"), reference, state.displacement[pulled][0], 0.02),
-        Row::relative(b, &format!("radial displacement, pushed point ({PATCH_N}x{PATCH_N} x 3 patches)"), reference, -state.displacement[pushed][1], 0.02),
+        Row::relative(
+            b,
+            &format!("radial displacement, pulled point ({PATCH_N}x{PATCH_N} x 3 patches)"),
+            reference,
+            state.displacement[pulled][0],
+            0.02,
+        ),
+        Row::relative(
+            b,
+            &format!("radial displacement, pushed point ({PATCH_N}x{PATCH_N} x 3 patches)"),
+            reference,
+            -state.displacement[pushed][1],
+            0.02,
+        ),
     ])
 }
 

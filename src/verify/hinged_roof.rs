@@ -41,7 +41,11 @@ pub fn centre_deflection(state: &State, centre: usize) -> f64 {
 /// The far-branch reference point: (P/P_max, −W_C) of the table's `end` row.
 pub fn far_branch_reference() -> Result<(f64, f64), VerifyError> {
     let t = Table::parse(SZE_HINGED_ROOF);
-    let row = t.rows.iter().position(|r| r.get(1).map(String::as_str) == Some("end")).ok_or_else(|| VerifyError::Reference("hinged roof 'end' row".into()))?;
+    let row = t
+        .rows
+        .iter()
+        .position(|r| r.get(1).map(String::as_str) == Some("end"))
+        .ok_or_else(|| VerifyError::Reference("hinged roof 'end' row".into()))?;
     let lf = t.value(row, "load_fraction").ok_or_else(|| VerifyError::Reference("load_fraction".into()))?;
     let w = t.value(row, "minus_w_center").ok_or_else(|| VerifyError::Reference("minus_w_center".into()))?;
     Ok((lf, w))

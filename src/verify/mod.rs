@@ -133,7 +133,10 @@ pub fn run_all() -> Vec<Row> {
     ];
     let mut rows = Vec::new();
     // Every benchmark with every formulation it applies to; the rows name the formulation.
-    let plan = Formulation::SHELLS.iter().flat_map(|&f| all.iter().map(move |b| (f, *b))).chain(membrane.iter().map(|b| (Formulation::MembraneTf, *b)));
+    let plan = Formulation::SHELLS
+        .iter()
+        .flat_map(|&f| all.iter().map(move |b| (f, *b)))
+        .chain(membrane.iter().map(|b| (Formulation::MembraneTf, *b)));
     for (f, (name, bench)) in plan {
         {
             match bench(f) {
@@ -185,7 +188,8 @@ pub fn render(rows: &[Row], csv: bool) -> String {
         out.push_str(&header.join(","));
         out.push('\n');
         for c in &cells {
-            let quoted: Vec<String> = c.iter().map(|s| if s.contains(',') { format!("\"{s}\"") } else { s.clone() }).collect();
+            let quoted: Vec<String> =
+                c.iter().map(|s| if s.contains(',') { format!("\"{s}\"") } else { s.clone() }).collect();
             out.push_str(&quoted.join(","));
             out.push('\n');
         }

@@ -89,7 +89,14 @@ fn patch(formulation: crate::element::Formulation, g: [[f64; 2]; 2], name: &str)
         }
     }
     Ok(vec![
-        Row::scaled(name, "Green strain invariants at all Gauss points (max deviation / max |E|)", 0.0, worst_strain, 1.0, 1e-10),
+        Row::scaled(
+            name,
+            "Green strain invariants at all Gauss points (max deviation / max |E|)",
+            0.0,
+            worst_strain,
+            1.0,
+            1e-10,
+        ),
         Row::scaled(name, "interior node displacement (max deviation / (0.1 x 0.24))", 0.0, worst_u, 1.0, 1e-10),
     ])
 }

@@ -43,5 +43,11 @@ pub fn scordelis_lo(formulation: crate::element::Formulation) -> Result<Vec<Row>
     let r = t.find("scordelis_lo_roof").ok_or_else(|| VerifyError::Reference("scordelis_lo_roof".into()))?;
     let reference = t.value(r, "reference").ok_or_else(|| VerifyError::Reference("reference".into()))?;
     let w = midside_deflection(16, formulation)?;
-    Ok(vec![Row::relative("Scordelis-Lo roof (MacNeal-Harder)", "vertical displacement, mid-side of free edge (16x16)", reference, w, 0.02)])
+    Ok(vec![Row::relative(
+        "Scordelis-Lo roof (MacNeal-Harder)",
+        "vertical displacement, mid-side of free edge (16x16)",
+        reference,
+        w,
+        0.02,
+    )])
 }

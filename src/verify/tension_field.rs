@@ -15,9 +15,14 @@ use crate::solver::{solve, Method, SolverSettings};
 pub fn rows(formulation: Formulation) -> Result<Vec<Row>, VerifyError> {
     let m = Membrane { nx: 48, ny: 16, formulation, ..Membrane::shear() };
     let (model, mut state) = m.build()?;
-    let report = solve(&model, &SolverSettings { method: Method::Newton, ..SolverSettings::default() }, &mut state, 1.0)?;
+    let report =
+        solve(&model, &SolverSettings { method: Method::Newton, ..SolverSettings::default() }, &mut state, 1.0)?;
     let b = "sheared sheet tension field (Mansfield), 48 x 16";
-    let c = if report.converged() { centre(&model, &element_stresses(&model, &state), [0.5 * m.lx, 0.5 * m.ly], m.lx.min(m.ly)) } else { None };
+    let c = if report.converged() {
+        centre(&model, &element_stresses(&model, &state), [0.5 * m.lx, 0.5 * m.ly], m.lx.min(m.ly))
+    } else {
+        None
+    };
     let (shear, angle) = c.map_or((f64::NAN, f64::NAN), |c| (c.stress[2] * m.thickness, c.direction_deg));
     let g = m.material.youngs_modulus / (2.0 * (1.0 + m.material.poisson_ratio));
     let expect = 0.5 * (1.0 + m.material.poisson_ratio) * g * m.delta / m.ly * m.thickness;

@@ -27,7 +27,10 @@ fn main() {
     let mut m = Membrane { nx, ny, formulation: Formulation::Mitc4Rm, ..Membrane::shear() };
     m.imperfection.seed = 1;
     let (model, start) = m.build().expect("sheet builds");
-    println!("shear {nx} × {ny}, {} free DOFs; {steps} kinetic DR steps per run, medians of {repeats} runs", model.dofs.n_free());
+    println!(
+        "shear {nx} × {ny}, {} free DOFs; {steps} kinetic DR steps per run, medians of {repeats} runs",
+        model.dofs.n_free()
+    );
     // Repeats outside, thread counts inside: the ratios compare measurements made moments
     // apart on this shared machine.
     let asms: Vec<Assembler> = [1, 2]
@@ -47,7 +50,13 @@ fn main() {
         for (row, asm) in rows.iter_mut().zip(&asms) {
             let threads = row.0;
             let run = |max_steps: usize| {
-                let st = SolverSettings { method: Method::Kinetic, budget: Budget { max_steps, ..Budget::default() }, history_stride: max_steps, threads, ..Default::default() };
+                let st = SolverSettings {
+                    method: Method::Kinetic,
+                    budget: Budget { max_steps, ..Budget::default() },
+                    history_stride: max_steps,
+                    threads,
+                    ..Default::default()
+                };
                 let mut s = start.clone();
                 let r = solve(&model, &st, &mut s, 1.0).expect("solver set-up");
                 (r, s)
@@ -66,13 +75,22 @@ fn main() {
             row.3.push(1e3 * t.elapsed().as_secs_f64());
         }
     }
-    println!("| threads | DR step (ms) | force pass (ms) | step / force | 1 thread / this | mass rebuild: tangent (ms) |");
+    println!(
+        "| threads | DR step (ms) | force pass (ms) | step / force | 1 thread / this | mass rebuild: tangent (ms) |"
+    );
     println!("|---|---|---|---|---|---|");
     let one = rows[0].1.clone();
     for (threads, step, force, tangent) in &rows {
         let ratio: Vec<f64> = step.iter().zip(force).map(|(s, f)| s / f).collect();
         let speedup: Vec<f64> = one.iter().zip(step).map(|(a, b)| a / b).collect();
         let med = |v: &[f64]| median(v.iter().copied()).unwrap_or(f64::NAN);
-        println!("| {threads} | {:.2} | {:.2} | {:.2} | {:.2} | {:.0} |", med(step), med(force), med(&ratio), med(&speedup), med(tangent));
+        println!(
+            "| {threads} | {:.2} | {:.2} | {:.2} | {:.2} | {:.0} |",
+            med(step),
+            med(force),
+            med(&ratio),
+            med(&speedup),
+            med(tangent)
+        );
     }
 }

@@ -37,14 +37,19 @@ fn main() {
         }
         sigma *= 4.0;
     };
-    println!("shear {nx} × {ny}: {} equations, {} entries in L, σ = {sigma:.3e}; medians of {repeats} runs", asm.n(), ldlt.factor_len());
+    println!(
+        "shear {nx} × {ny}: {} equations, {} entries in L, σ = {sigma:.3e}; medians of {repeats} runs",
+        asm.n(),
+        ldlt.factor_len()
+    );
     // The largest shift of the search that is not definite: what a rejected step costs.
     let rejected = {
         let mut ks = k.clone();
         diagonal.iter().for_each(|&p| ks[p] *= 1.0 + sigma / 4.0);
         ks
     };
-    let (mut ldlt_factor, mut ldlt_solve, mut llt_factor, mut llt_solve, mut ldlt_reject, mut llt_reject) = Default::default();
+    let (mut ldlt_factor, mut ldlt_solve, mut llt_factor, mut llt_solve, mut ldlt_reject, mut llt_reject) =
+        Default::default();
     let time = |f: &mut dyn FnMut(), out: &mut Vec<f64>, times: usize| {
         let t = Instant::now();
         for _ in 0..times {
@@ -69,5 +74,9 @@ fn main() {
     println!("| LDLᵀ | {f:.1} | {s:.2} | {:.1} | {:.1} |", f / s, 16.0 * ldlt.factor_len() as f64 / (s * 1e6));
     let (f, s) = (med(llt_factor), med(llt_solve));
     println!("| LLᵀ | {f:.1} | {s:.2} | {:.1} | {:.1} |", f / s, 16.0 * ldlt.factor_len() as f64 / (s * 1e6));
-    println!("rejecting K + σM/4 (not definite): LDLᵀ {:.1} ms, LLᵀ {:.1} ms (stops at its first pivot ≤ 0)", med(ldlt_reject), med(llt_reject));
+    println!(
+        "rejecting K + σM/4 (not definite): LDLᵀ {:.1} ms, LLᵀ {:.1} ms (stops at its first pivot ≤ 0)",
+        med(ldlt_reject),
+        med(llt_reject)
+    );
 }

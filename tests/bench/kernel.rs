@@ -19,7 +19,8 @@ use wrinkle::solver::SparseLdlt;
 
 fn shear_model(formulation: Formulation) -> Model {
     let mesh = rectangle(380.0, 128.0, 95, 32).unwrap();
-    let section = ShellSection::new(Material { youngs_modulus: 3530.0, poisson_ratio: 0.3, density: 1.13e-9 }, 0.025).unwrap();
+    let section =
+        ShellSection::new(Material { youngs_modulus: 3530.0, poisson_ratio: 0.3, density: 1.13e-9 }, 0.025).unwrap();
     let mut b = ModelBuilder::new(mesh, section);
     b.formulation(formulation);
     for n in b.mesh().nodes_where(|x| x[1].abs() < 1e-9) {
@@ -63,17 +64,29 @@ fn kernels(c: &mut Criterion) {
     let mut g = c.benchmark_group("shear_95x32");
     g.sample_size(30);
     g.throughput(Throughput::Elements(n_el));
-    g.bench_function(BenchmarkId::new("internal_force", n_el), |b| b.iter(|| black_box(asm.internal_force(&model, &state, &mut q))));
-    g.bench_function(BenchmarkId::new("tangent_assembly", n_el), |b| b.iter(|| black_box(asm.tangent(&model, &state, &mut q, &mut k))));
+    g.bench_function(BenchmarkId::new("internal_force", n_el), |b| {
+        b.iter(|| black_box(asm.internal_force(&model, &state, &mut q)))
+    });
+    g.bench_function(BenchmarkId::new("tangent_assembly", n_el), |b| {
+        b.iter(|| black_box(asm.tangent(&model, &state, &mut q, &mut k)))
+    });
     // The same passes on the calling thread plus one helper (`--threads-per-case 2`).
     let mut asm2 = asm.clone();
     asm2.set_threads(2).unwrap();
-    g.bench_function(BenchmarkId::new("internal_force_2_threads", n_el), |b| b.iter(|| black_box(asm2.internal_force(&model, &state, &mut q))));
-    g.bench_function(BenchmarkId::new("tangent_assembly_2_threads", n_el), |b| b.iter(|| black_box(asm2.tangent(&model, &state, &mut q, &mut k))));
+    g.bench_function(BenchmarkId::new("internal_force_2_threads", n_el), |b| {
+        b.iter(|| black_box(asm2.internal_force(&model, &state, &mut q)))
+    });
+    g.bench_function(BenchmarkId::new("tangent_assembly_2_threads", n_el), |b| {
+        b.iter(|| black_box(asm2.tangent(&model, &state, &mut q, &mut k)))
+    });
     let rm = shear_model(Formulation::Mitc4Rm);
     let asm_rm = Assembler::new(&rm);
-    g.bench_function(BenchmarkId::new("internal_force_mitc4_rm", n_el), |b| b.iter(|| black_box(asm_rm.internal_force(&rm, &state, &mut q))));
-    g.bench_function(BenchmarkId::new("tangent_assembly_mitc4_rm", n_el), |b| b.iter(|| black_box(asm_rm.tangent(&rm, &state, &mut q, &mut k))));
+    g.bench_function(BenchmarkId::new("internal_force_mitc4_rm", n_el), |b| {
+        b.iter(|| black_box(asm_rm.internal_force(&rm, &state, &mut q)))
+    });
+    g.bench_function(BenchmarkId::new("tangent_assembly_mitc4_rm", n_el), |b| {
+        b.iter(|| black_box(asm_rm.tangent(&rm, &state, &mut q, &mut k)))
+    });
     asm.tangent(&model, &state, &mut q, &mut k);
     let mut ldlt = SparseLdlt::new(&asm).unwrap();
     let rhs: Vec<f64> = (0..asm.n()).map(|i| (i as f64).sin()).collect();

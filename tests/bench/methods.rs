@@ -30,7 +30,9 @@ fn main() {
     };
     let cases = [sheet(48, 16), sheet(95, 32), toggle(300.0), toggle(700.0)];
     println!("medians of {repeats} runs; kinetic/x = kinetic DR's wall time over the method's within a run");
-    println!("| case | method | wall (s) | kinetic/x | residual evals | factorizations | neg. pivots | strain energy (mJ) |");
+    println!(
+        "| case | method | wall (s) | kinetic/x | residual evals | factorizations | neg. pivots | strain energy (mJ) |"
+    );
     println!("|---|---|---|---|---|---|---|---|");
     for (name, model, start, load) in &cases {
         let mut walls = vec![Vec::new(); methods.len()];
@@ -39,7 +41,11 @@ fn main() {
         for _ in 0..repeats {
             let mut run = Vec::new();
             for m in methods {
-                let st = SolverSettings { method: m, hybrid: HybridSettings { r_tol_initial: 1e-5, u_tol_initial: 1e-5, ..HybridSettings::default() }, ..Default::default() };
+                let st = SolverSettings {
+                    method: m,
+                    hybrid: HybridSettings { r_tol_initial: 1e-5, u_tol_initial: 1e-5, ..HybridSettings::default() },
+                    ..Default::default()
+                };
                 let mut s = start.clone();
                 let r = solve(model, &st, &mut s, *load).expect("solver set-up");
                 assert!(r.converged(), "{name}, {m}: {}", r.outcome);

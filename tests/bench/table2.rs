@@ -6,12 +6,16 @@
 
 use wrinkle::model::state::State;
 use wrinkle::scene::toggle::Toggle;
-use wrinkle::solver::{solve, Method, SolverSettings, HybridSettings};
+use wrinkle::solver::{solve, HybridSettings, Method, SolverSettings};
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(|a, b| a.partial_cmp(b).unwrap());
     let n = v.len();
-    if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) }
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
 }
 
 fn main() {
@@ -19,7 +23,11 @@ fn main() {
     let repeats: usize = std::env::var("WRINKLE_REPEATS").ok().and_then(|s| s.parse().ok()).unwrap_or(5);
     let t = Toggle::default().build().expect("toggle builds");
     let methods = [Method::Hybrid, Method::Kinetic, Method::Adaptive];
-    println!("Williams's toggle, {} elements, {} free DOFs; medians of {repeats} runs", t.model.elements.len(), t.model.dofs.n_free());
+    println!(
+        "Williams's toggle, {} elements, {} free DOFs; medians of {repeats} runs",
+        t.model.elements.len(),
+        t.model.dofs.n_free()
+    );
     println!("| P (N) | apex (mm) | neg. pivots | hybrid steps [NR] | kinetic steps | adaptive steps | hybrid s | kinetic s | adaptive s | kinetic/hybrid | adaptive/hybrid | kin/hyb residual evals |");
     println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
     let (mut rk, mut ra) = (Vec::new(), Vec::new());
@@ -32,7 +40,11 @@ fn main() {
         for _ in 0..repeats {
             let mut run = Vec::new();
             for (j, m) in methods.iter().enumerate() {
-                let st = SolverSettings { method: *m, hybrid: HybridSettings { r_tol_initial: 1e-5, u_tol_initial: 1e-5, ..HybridSettings::default() }, ..Default::default() };
+                let st = SolverSettings {
+                    method: *m,
+                    hybrid: HybridSettings { r_tol_initial: 1e-5, u_tol_initial: 1e-5, ..HybridSettings::default() },
+                    ..Default::default()
+                };
                 let mut s = State::reference(&t.model);
                 let r = solve(&t.model, &st, &mut s, p).expect("solver set-up");
                 assert!(r.converged(), "{m} at {p} N: {}", r.outcome);
@@ -63,5 +75,9 @@ fn main() {
             k.residual_evals as f64 / h.residual_evals as f64,
         );
     }
-    println!("median over P: kinetic/hybrid {:.2}, adaptive/hybrid {:.2} (paper: 2.7–30.7 and 7.3–76.1)", median(rk), median(ra));
+    println!(
+        "median over P: kinetic/hybrid {:.2}, adaptive/hybrid {:.2} (paper: 2.7–30.7 and 7.3–76.1)",
+        median(rk),
+        median(ra)
+    );
 }

@@ -33,7 +33,11 @@ fn golden() -> BTreeMap<String, Vec<String>> {
 
 fn studies() -> Vec<PathBuf> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("studies");
-    let mut files: Vec<PathBuf> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().path()).filter(|p| p.extension().is_some_and(|e| e == "toml")).collect();
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
     files.sort();
     files
 }
@@ -46,7 +50,9 @@ fn every_study_parses_and_keeps_the_case_ids_of_0_2_0() {
     for file in files {
         let name = file.file_name().unwrap().to_string_lossy().into_owned();
         let study = Study::load(&file).unwrap_or_else(|e| panic!("{name}: {e}"));
-        let want = golden.get(&name).unwrap_or_else(|| panic!("{name} has no golden ids: add them to tests/data/case_ids.tsv"));
+        let want = golden
+            .get(&name)
+            .unwrap_or_else(|| panic!("{name} has no golden ids: add them to tests/data/case_ids.tsv"));
         assert_eq!(&ids(&study), want, "{name}: case ids or their order changed");
     }
 }
@@ -56,7 +62,8 @@ fn the_resolved_study_toml_runs_again_to_the_same_case_ids() {
     for file in studies() {
         let study = Study::load(&file).unwrap();
         let resolved = study.resolved_toml();
-        let again = Study::parse(&resolved, Path::new("study.toml")).unwrap_or_else(|e| panic!("{}: resolved file does not parse: {e}\n{resolved}", file.display()));
+        let again = Study::parse(&resolved, Path::new("study.toml"))
+            .unwrap_or_else(|e| panic!("{}: resolved file does not parse: {e}\n{resolved}", file.display()));
         assert_eq!(ids(&again), ids(&study), "{}", file.display());
         let indices = |s: &Study| s.cases().into_iter().map(|c| c.index).collect::<Vec<_>>();
         assert_eq!(indices(&again), indices(&study), "{}: shard indices", file.display());

@@ -38,7 +38,7 @@ fn equal_and_mirrored_cases_are_one_state_and_different_ones_are_not() {
         candidate(e * (1.0 + 2e-6), &mirror),
         candidate(e * (1.0 + 3e-6), &shifted), // same energy, other field
         candidate(e * (1.0 + 3.7e-4), &other),
-        candidate(e * (1.0 + 5e-4), &a),           // same field, energy too far
+        candidate(e * (1.0 + 5e-4), &a), // same field, energy too far
         Candidate { negative_pivots: Some(1), ..candidate(e * (1.0 + 4e-6), &a) }, // a saddle
     ];
     let s = census(&cases, &MEMBRANE);
@@ -107,7 +107,8 @@ fn groups_states_and_the_dataset_describe_the_seeds_and_resume_adds_seeds() {
         let e = summary.column("strain_energy_mJ").unwrap().f64().unwrap().clone();
         let g = summary.column("group").unwrap().str().unwrap().clone();
         let gid = groups.column("group").unwrap().str().unwrap().get(0).unwrap().to_string();
-        let mine: Vec<f64> = (0..summary.height()).filter(|&i| g.get(i) == Some(gid.as_str())).filter_map(|i| e.get(i)).collect();
+        let mine: Vec<f64> =
+            (0..summary.height()).filter(|&i| g.get(i) == Some(gid.as_str())).filter_map(|i| e.get(i)).collect();
         let mean = groups.column("strain_energy_mJ_mean").unwrap().f64().unwrap().get(0).unwrap();
         assert!((mean - mine.iter().sum::<f64>() / mine.len() as f64).abs() < 1e-9 * mean);
         // One mesh: one dataset (its content is read by xarray in tests/python).

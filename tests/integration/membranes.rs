@@ -6,7 +6,7 @@
 
 use wrinkle::post::wrinkles::{count_and_wavelength, section_profile, SectionLine};
 use wrinkle::scene::membrane::Membrane;
-use wrinkle::solver::{solve, Method, SolverSettings, SolveReport};
+use wrinkle::solver::{solve, Method, SolveReport, SolverSettings};
 
 struct Run {
     report: SolveReport,
@@ -81,8 +81,18 @@ fn check(name: &str, m: Membrane, line: SectionLine, agreement: Agreement) {
             assert!((h.max_w - k.max_w).abs() <= 0.05 * k.max_w, "{name}: max|w| {} vs {} mm", h.max_w, k.max_w);
         }
     }
-    eprintln!("{name}: residual evaluations hybrid {} vs kinetic {}; hybrid switches {:?}", h.report.residual_evals, k.report.residual_evals, h.report.switches.iter().map(|s| s.reason.name()).collect::<Vec<_>>());
-    assert!(h.report.residual_evals < k.report.residual_evals, "{name}: hybrid {} vs kinetic {} residual evaluations", h.report.residual_evals, k.report.residual_evals);
+    eprintln!(
+        "{name}: residual evaluations hybrid {} vs kinetic {}; hybrid switches {:?}",
+        h.report.residual_evals,
+        k.report.residual_evals,
+        h.report.switches.iter().map(|s| s.reason.name()).collect::<Vec<_>>()
+    );
+    assert!(
+        h.report.residual_evals < k.report.residual_evals,
+        "{name}: hybrid {} vs kinetic {} residual evaluations",
+        h.report.residual_evals,
+        k.report.residual_evals
+    );
     // Either way the hybrid must not stop on an unstable equilibrium.
     assert_eq!(h.report.final_inertia.map(|i| i.negative), Some(0), "{name}: hybrid final state is stable");
 }
@@ -98,7 +108,12 @@ fn a_coarse_sheared_sheet_wrinkles_and_the_methods_agree() {
 /// against 2137 residual evaluations; 2146 without the gate).
 #[test]
 fn a_coarse_stretched_sheet_wrinkles_and_the_methods_agree() {
-    check("tension 5 mm", Membrane { nx: 76, ny: 40, ..Membrane::tension() }, SectionLine::AtX(190.0), Agreement::WrinkleMetrics);
+    check(
+        "tension 5 mm",
+        Membrane { nx: 76, ny: 40, ..Membrane::tension() },
+        SectionLine::AtX(190.0),
+        Agreement::WrinkleMetrics,
+    );
 }
 
 /// `[imperfection] mode`: the same seed gives the same offsets either way; as geometry they
@@ -109,8 +124,10 @@ fn the_imperfection_modes_put_the_same_offsets_into_the_reference_or_the_start()
     use wrinkle::scene::imperfection::{Imperfection, ImperfectionMode};
     use wrinkle::solver::{Counted, Shell};
     let base = Membrane { nx: 19, ny: 7, delta: 0.0, ..Membrane::shear() };
-    let geometry = Membrane { imperfection: Imperfection { mode: ImperfectionMode::Geometry, ..base.imperfection }, ..base };
-    let displacement = Membrane { imperfection: Imperfection { mode: ImperfectionMode::Displacement, ..base.imperfection }, ..base };
+    let geometry =
+        Membrane { imperfection: Imperfection { mode: ImperfectionMode::Geometry, ..base.imperfection }, ..base };
+    let displacement =
+        Membrane { imperfection: Imperfection { mode: ImperfectionMode::Displacement, ..base.imperfection }, ..base };
     let (mg, sg) = geometry.build().unwrap();
     let (md, sd) = displacement.build().unwrap();
     let mut moved = 0;
@@ -148,7 +165,10 @@ fn the_central_metrics_of_the_sheared_sheet_agree_with_each_other_and_with_the_t
     assert!((angle - 45.0).abs() < 5.0, "crests along the tension lines: {angle}");
     assert!((dominant / central.spacing.unwrap() - 1.0).abs() < 0.1, "{dominant} against {:?}", central.spacing);
     assert!(((parts.iter().sum::<f64>()) / report.strain_energy - 1.0).abs() < 1e-9);
-    assert!(parts[1] > 0.0 && parts[1] < 0.01 * parts[0], "a wrinkled membrane stores little bending energy: {parts:?}");
+    assert!(
+        parts[1] > 0.0 && parts[1] < 0.01 * parts[0],
+        "a wrinkled membrane stores little bending energy: {parts:?}"
+    );
 }
 
 /// Issue 10's one `lbfgs` case that had ended on a saddle (README, "The mesh rule on ensemble
@@ -168,10 +188,17 @@ fn lbfgs_leaves_the_shallow_saddle_of_the_sheared_sheet_at_1_mm() {
     let (result, err) = wrinkle::study::case::run_case(&case_of(text), None);
     assert!(err.is_none(), "{err:?}");
     let m = &result.metrics;
-    eprintln!("{} steps, {} factorizations, {} escapes, {:?} negative pivots, {:?} mJ, {:.1} s", m.nr_iterations, m.factorizations, m.escapes, m.negative_pivots, m.strain_energy_mJ, m.wall_s);
+    eprintln!(
+        "{} steps, {} factorizations, {} escapes, {:?} negative pivots, {:?} mJ, {:.1} s",
+        m.nr_iterations, m.factorizations, m.escapes, m.negative_pivots, m.strain_energy_mJ, m.wall_s
+    );
     assert!(m.converged);
     assert_eq!(m.negative_pivots, Some(0), "a saddle");
-    assert!((m.escapes as usize) < wrinkle::solver::descent::MAX_ESCAPES, "it gave up on a saddle: {} escapes", m.escapes);
+    assert!(
+        (m.escapes as usize) < wrinkle::solver::descent::MAX_ESCAPES,
+        "it gave up on a saddle: {} escapes",
+        m.escapes
+    );
     assert!(m.strain_energy_mJ.unwrap() < 245.276831, "not below the saddle it left");
 }
 
@@ -192,7 +219,8 @@ fn a_sheet_with_one_equilibrium_reaches_it_by_any_load_path() {
     let base = "name = \"p\"\nscene = \"shear\"\n[mesh]\nnx = 24\nny = 8\n[geometry]\nthickness = 2.0\n[solver]\nmethod = \"newton\"\n";
     let load = "[load]\nprestrain = 0.001\ngravity = 9810.0\n";
     let path = [0.05, 0.15, 0.1];
-    let (result, err) = wrinkle::study::case::run_case(&case_of(&format!("{base}{load}path = [0.05, 0.15, 0.1]\n")), None);
+    let (result, err) =
+        wrinkle::study::case::run_case(&case_of(&format!("{base}{load}path = [0.05, 0.15, 0.1]\n")), None);
     assert!(err.is_none(), "{err:?}");
     assert_eq!(result.path.len(), 3);
     for (level, delta) in result.path.iter().zip(path) {
@@ -221,11 +249,16 @@ fn a_grid_sequence_ends_where_a_direct_solve_ends_and_counts_every_mesh() {
     let base = "name = \"g\"\nscene = \"shear\"\n[geometry]\nthickness = 2.0\n[load]\ndelta = 0.15\nprestrain = 0.001\n[solver]\nmethod = \"newton\"\n";
     let (direct, e1) = wrinkle::study::case::run_case(&case_of(&format!("{base}[mesh]\nnx = 24\nny = 8\n")), None);
     let (coarse, e2) = wrinkle::study::case::run_case(&case_of(&format!("{base}[mesh]\nnx = 12\nny = 4\n")), None);
-    let (seq, e3) = wrinkle::study::case::run_case(&case_of(&format!("{base}grid_sequence = 1\n[mesh]\nnx = 24\nny = 8\n")), None);
+    let (seq, e3) =
+        wrinkle::study::case::run_case(&case_of(&format!("{base}grid_sequence = 1\n[mesh]\nnx = 24\nny = 8\n")), None);
     assert!(e1.is_none() && e2.is_none() && e3.is_none(), "{e1:?} {e2:?} {e3:?}");
     assert!(direct.metrics.converged && coarse.metrics.converged && seq.metrics.converged);
     assert_eq!(seq.metrics.n_elements, 24 * 8);
-    let (a, b, c) = (seq.metrics.strain_energy_mJ.unwrap(), direct.metrics.strain_energy_mJ.unwrap(), coarse.metrics.strain_energy_mJ.unwrap());
+    let (a, b, c) = (
+        seq.metrics.strain_energy_mJ.unwrap(),
+        direct.metrics.strain_energy_mJ.unwrap(),
+        coarse.metrics.strain_energy_mJ.unwrap(),
+    );
     println!("sequenced {a:.12e} mJ, direct {b:.12e} mJ, 12 x 4 {c:.12e} mJ");
     assert!((a - b).abs() <= 1e-8 * b.abs(), "sequenced {a} mJ, direct {b} mJ");
     assert!((c - b).abs() > 1e-6 * b.abs(), "the two meshes must differ for the check to mean anything");
@@ -236,7 +269,10 @@ fn a_grid_sequence_ends_where_a_direct_solve_ends_and_counts_every_mesh() {
 
 #[test]
 fn a_grid_sequence_that_halves_a_mesh_below_one_element_is_a_setup_failure() {
-    let (result, err) = wrinkle::study::case::run_case(&case_of("name = \"g\"\nscene = \"shear\"\n[mesh]\nnx = 8\nny = 2\n[solver]\ngrid_sequence = 2\n"), None);
+    let (result, err) = wrinkle::study::case::run_case(
+        &case_of("name = \"g\"\nscene = \"shear\"\n[mesh]\nnx = 8\nny = 2\n[solver]\ngrid_sequence = 2\n"),
+        None,
+    );
     let msg = err.expect("an error").to_string();
     assert!(msg.contains("grid_sequence = 2") && msg.contains("8 x 2") && msg.contains("2 x 0"), "{msg}");
     assert_eq!(result.metrics.outcome, "setup_failed");
@@ -249,7 +285,14 @@ fn a_prestrain_without_poisson_contraction_gives_the_closed_form_reaction() {
     use wrinkle::model::dofs::UY;
     use wrinkle::scene::imperfection::Imperfection;
     let eps = 0.01;
-    let mut m = Membrane { nx: 38, ny: 8, delta: 0.0, prestrain: eps, imperfection: Imperfection { amplitude: 0.0, ..Imperfection::default() }, ..Membrane::shear() };
+    let mut m = Membrane {
+        nx: 38,
+        ny: 8,
+        delta: 0.0,
+        prestrain: eps,
+        imperfection: Imperfection { amplitude: 0.0, ..Imperfection::default() },
+        ..Membrane::shear()
+    };
     m.material.poisson_ratio = 0.0;
     let (model, mut state) = m.build().unwrap();
     let st = SolverSettings { method: Method::Newton, ..SolverSettings::default() };
@@ -270,7 +313,9 @@ fn a_thick_strip_sags_under_its_weight_as_a_clamped_plate_strip() {
     let (model, mut state) = m.build().unwrap();
     let st = SolverSettings { method: Method::Newton, ..SolverSettings::default() };
     assert!(solve(&model, &st, &mut state, 1.0).unwrap().converged());
-    let centre = (0..model.mesh.n_nodes()).find(|&n| (model.mesh.nodes[n][0] - 190.0).abs() < 1e-9 && (model.mesh.nodes[n][1] - 64.0).abs() < 1e-9).unwrap();
+    let centre = (0..model.mesh.n_nodes())
+        .find(|&n| (model.mesh.nodes[n][0] - 190.0).abs() < 1e-9 && (model.mesh.nodes[n][1] - 64.0).abs() < 1e-9)
+        .unwrap();
     let got = state.displacement[centre][2];
     let (e, nu, t) = (m.material.youngs_modulus, m.material.poisson_ratio, m.thickness);
     // g = 9.81 m/s² = 9810 mm/s² in the model's units (N, mm, t).

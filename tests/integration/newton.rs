@@ -3,7 +3,7 @@
 use wrinkle::assembly::{external_force, gather_free, Assembler};
 use wrinkle::model::dofs::DOFS_PER_NODE;
 use wrinkle::model::state::State;
-use wrinkle::solver::{Newton, NewtonSettings, SparseLdlt, Outcome};
+use wrinkle::solver::{Newton, NewtonSettings, Outcome, SparseLdlt};
 use wrinkle::verify::cantilever::strip;
 
 /// Residual r = λF − Q on the free DOFs at a state.
@@ -71,7 +71,8 @@ fn newton_converges_quadratically_near_the_solution() {
     // Asymptotic steps: from an error below 2e-4 to one above the round-off floor (measured ≈ 3e-15).
     // Quadratic convergence keeps eₖ₊₁/eₖ² bounded; linear convergence with any contraction
     // ρ > 1e-4 would make it exceed ρ/eₖ > 1e3 on the last step (eₖ ≈ 1e-7).
-    let asymptotic: Vec<f64> = e.windows(2).filter(|w| w[0] <= 2e-4 && w[1] >= 1e-14).map(|w| w[1] / (w[0] * w[0])).collect();
+    let asymptotic: Vec<f64> =
+        e.windows(2).filter(|w| w[0] <= 2e-4 && w[1] >= 1e-14).map(|w| w[1] / (w[0] * w[0])).collect();
     eprintln!("asymptotic e_(k+1)/e_k^2: {asymptotic:?}");
     assert!(asymptotic.len() >= 2, "two asymptotic steps to measure: {e:?}");
     assert!(asymptotic.iter().all(|&c| c < 1e3), "quadratic constant stays bounded: {asymptotic:?}");
@@ -143,7 +144,8 @@ fn negative_pivots_count_the_negative_eigenvalues_of_a_tridiagonal_matrix() {
         vals.push(1.0);
         col_ptr.push(row_idx.len());
     }
-    let expected = (1..=n).filter(|&k| 1.0 + 2.0 * b * (k as f64 * std::f64::consts::PI / (n as f64 + 1.0)).cos() < 0.0).count();
+    let expected =
+        (1..=n).filter(|&k| 1.0 + 2.0 * b * (k as f64 * std::f64::consts::PI / (n as f64 + 1.0)).cos() < 0.0).count();
     assert_eq!(expected, 5);
     let mut ldlt = SparseLdlt::from_pattern(n, col_ptr.clone(), row_idx.clone()).unwrap();
     let inertia = ldlt.factorize(&vals).unwrap();
@@ -209,7 +211,10 @@ fn part_relaxed_sheet() -> (wrinkle::model::Model, State) {
 
 /// The workspace of a case at `state`, its tangent assembled, and that tangent's Gerschgorin
 /// mass M (safety 1), the M of the shifts K + σM.
-fn tangent_and_mass<'m>(model: &'m wrinkle::model::Model, state: &State) -> (wrinkle::solver::Counted<wrinkle::solver::Shell<'m>>, Vec<f64>) {
+fn tangent_and_mass<'m>(
+    model: &'m wrinkle::model::Model,
+    state: &State,
+) -> (wrinkle::solver::Counted<wrinkle::solver::Shell<'m>>, Vec<f64>) {
     use wrinkle::solver::{Counted, Shell};
     let mut ev = Counted::new(Shell::new(model, 1).unwrap(), 1.0).unwrap();
     ev.tangent(state);
@@ -224,7 +229,8 @@ fn shifted_solve_misfit(ev: &mut wrinkle::solver::Counted<wrinkle::solver::Shell
     let b: Vec<f64> = (0..mass.len()).map(|i| ((i % 5) as f64 - 2.0) * mass[i]).collect();
     let x = ev.solve_with(&b).to_vec();
     let kx = ev.tangent_times(&x);
-    let misfit = kx.iter().zip(&x).zip(mass).zip(&b).map(|(((k, x), m), b)| (k + sigma * m * x - b).powi(2)).sum::<f64>().sqrt();
+    let misfit =
+        kx.iter().zip(&x).zip(mass).zip(&b).map(|(((k, x), m), b)| (k + sigma * m * x - b).powi(2)).sum::<f64>().sqrt();
     misfit / b.iter().map(|b| b * b).sum::<f64>().sqrt()
 }
 
@@ -250,7 +256,10 @@ fn the_energy_line_search_lowers_the_potential_where_the_full_step_raises_it() {
     ev.factorize().unwrap();
     let step = backtrack(&mut ev, &mut state, a.energy).expect("a descent step exists");
     let w = ev.residual(&state).energy;
-    eprintln!("W {:.9} -> full step {:.9}, searched step (t = {}) {:.9}; negative pivots {}", a.energy, w_full, step.step, w, inertia.negative);
+    eprintln!(
+        "W {:.9} -> full step {:.9}, searched step (t = {}) {:.9}; negative pivots {}",
+        a.energy, w_full, step.step, w, inertia.negative
+    );
     assert!(w_full > a.energy, "this state must be one where the full step raises W (else the test shows nothing)");
     assert!(step.step < 1.0 && w < a.energy, "the searched step lowers W");
 }
@@ -307,7 +316,10 @@ fn an_escapes_shift_search_ends_on_the_smallest_definite_shift_from_any_start() 
         assert!(misfit <= 1e-8, "hint {hint:?}: the workspace holds another factorization (misfit {misfit:e})");
         let k = (sigma / sigma0).log(4.0);
         assert!((k - k.round()).abs() < 1e-9, "hint {hint:?}: σ = {sigma:e} is not σ₀·4ᵏ");
-        assert!(is_definite(&mut ev, sigma) && !is_definite(&mut ev, sigma / 4.0), "hint {hint:?}: σ = {sigma:e} is not the smallest definite shift");
+        assert!(
+            is_definite(&mut ev, sigma) && !is_definite(&mut ev, sigma / 4.0),
+            "hint {hint:?}: σ = {sigma:e} is not the smallest definite shift"
+        );
         eprintln!("hint {hint:?}: σ = {sigma:e} after {tries} factorizations ({negative} negative pivots)");
         assert_eq!(sigma, answer, "hint {hint:?}");
         if hint == Some(answer) {
@@ -338,7 +350,10 @@ fn definiteness_by_cholesky_agrees_with_the_ldlt_inertia_and_its_factor_solves()
             indefinite += 1;
         }
     }
-    assert!(definite > 0 && indefinite > 0, "the shifts must straddle the threshold ({definite} definite, {indefinite} not)");
+    assert!(
+        definite > 0 && indefinite > 0,
+        "the shifts must straddle the threshold ({definite} definite, {indefinite} not)"
+    );
 }
 
 /// A descent that gives up on a saddle (`descent::settle` after `MAX_ESCAPES` escapes) must

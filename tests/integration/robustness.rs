@@ -25,7 +25,12 @@ fn temporaries(dir: &Path) -> Vec<PathBuf> {
     let mut out = Vec::new();
     for sub in ["", "cases", "fields", "plots"] {
         if let Ok(entries) = std::fs::read_dir(dir.join(sub)) {
-            out.extend(entries.flatten().filter(|e| wrinkle::output::is_temporary(&e.file_name().to_string_lossy())).map(|e| e.path()));
+            out.extend(
+                entries
+                    .flatten()
+                    .filter(|e| wrinkle::output::is_temporary(&e.file_name().to_string_lossy()))
+                    .map(|e| e.path()),
+            );
         }
     }
     out
@@ -65,7 +70,11 @@ fn an_empty_shard_succeeds_and_merges() {
         selected += st.selected;
     }
     assert_eq!(selected, 3);
-    assert_eq!(wrinkle::output::parquet::read(&dirs[5].join("summary.parquet")).unwrap().height(), 0, "shard 5/8 is empty");
+    assert_eq!(
+        wrinkle::output::parquet::read(&dirs[5].join("summary.parquet")).unwrap().height(),
+        0,
+        "shard 5/8 is empty"
+    );
     let merged = tmp("merged");
     assert_eq!(study::merge(&dirs, &merged, false).unwrap(), 3);
     assert_eq!(summary_without_wall_time(&merged).height(), 3);
@@ -82,7 +91,12 @@ fn merging_different_studies_is_refused_unless_forced() {
     study::run(&Study::parse(&tiny("one", 2, ""), Path::new("a.toml")).unwrap(), &opts(&a, 1)).unwrap();
     study::run(&Study::parse(&tiny("two", 2, ""), Path::new("b.toml")).unwrap(), &opts(&b, 1)).unwrap();
     let err = study::merge(&[a.clone(), b.clone()], &m, false).expect_err("different studies");
-    assert!(matches!(err, StudyError::Merge(_)) && err.to_string().contains("different studies") && err.to_string().contains("--force"), "{err}");
+    assert!(
+        matches!(err, StudyError::Merge(_))
+            && err.to_string().contains("different studies")
+            && err.to_string().contains("--force"),
+        "{err}"
+    );
     assert!(study::merge(&[a.clone(), b.clone()], &m, true).is_ok());
     for d in [a, b, m] {
         let _ = std::fs::remove_dir_all(d);
@@ -95,7 +109,9 @@ fn resume_removes_the_temporary_files_of_a_killed_run() {
     let out = tmp("stale");
     let s = Study::parse(&tiny("stale", 2, ""), Path::new("s.toml")).unwrap();
     study::run(&s, &opts(&out, 1)).unwrap();
-    for (sub, name) in [("cases", ".x.summary.parquet.tmp-4242"), ("fields", ".y.nc.tmp-17"), ("", ".summary.parquet.tmp-99")] {
+    for (sub, name) in
+        [("cases", ".x.summary.parquet.tmp-4242"), ("fields", ".y.nc.tmp-17"), ("", ".summary.parquet.tmp-99")]
+    {
         std::fs::write(out.join(sub).join(name), b"torn").unwrap();
     }
     assert_eq!(temporaries(&out).len(), 3);
@@ -136,7 +152,8 @@ fn unusable_names_are_refused_before_any_folder_is_made() {
     for name in ["a\\nb", "a\\u0000b", &"x".repeat(300)] {
         let file = dir.join("n.toml");
         std::fs::write(&file, format!("name = \"{name}\"\nscene = \"toggle\"\n")).unwrap();
-        let run = Command::new(env!("CARGO_BIN_EXE_wrinkle")).current_dir(&dir).args(["run", "n.toml"]).output().unwrap();
+        let run =
+            Command::new(env!("CARGO_BIN_EXE_wrinkle")).current_dir(&dir).args(["run", "n.toml"]).output().unwrap();
         assert!(!run.status.success());
         let stderr = String::from_utf8_lossy(&run.stderr);
         assert!(stderr.contains("n.toml:1") && stderr.contains("name"), "{stderr}");
@@ -150,16 +167,43 @@ fn unusable_names_are_refused_before_any_folder_is_made() {
 #[test]
 fn the_audit_inputs_are_refused_naming_the_file_line_and_key() {
     let base = "name = \"x\"\nscene = \"shear\"\n";
-    let lists = (0..6).map(|k| format!("{} = [{}]", ["thickness", "E", "nu", "delta", "amplitude", "alpha"][k], (1..=2000).map(|i| format!("{:?}", 0.4 * i as f64 / 2000.0 + 0.01)).collect::<Vec<_>>().join(", "))).collect::<Vec<_>>();
-    let six = format!("[geometry]\n{}\n[material]\n{}\n{}\n[load]\n{}\n[imperfection]\n{}\n[solver]\n{}\n", lists[0], lists[1], lists[2], lists[3], lists[4], lists[5]);
+    let lists = (0..6)
+        .map(|k| {
+            format!(
+                "{} = [{}]",
+                ["thickness", "E", "nu", "delta", "amplitude", "alpha"][k],
+                (1..=2000).map(|i| format!("{:?}", 0.4 * i as f64 / 2000.0 + 0.01)).collect::<Vec<_>>().join(", ")
+            )
+        })
+        .collect::<Vec<_>>();
+    let six = format!(
+        "[geometry]\n{}\n[material]\n{}\n{}\n[load]\n{}\n[imperfection]\n{}\n[solver]\n{}\n",
+        lists[0], lists[1], lists[2], lists[3], lists[4], lists[5]
+    );
     let cases: Vec<(String, &str, Vec<&str>)> = vec![
-        ("[imperfection]\nseed = { from = 0, to = 9223372036854775807 }\n".into(), "a seed range too long to allocate", vec!["test.toml:4", "imperfection.seed", "more than"]),
+        (
+            "[imperfection]\nseed = { from = 0, to = 9223372036854775807 }\n".into(),
+            "a seed range too long to allocate",
+            vec!["test.toml:4", "imperfection.seed", "more than"],
+        ),
         (six, "six 2000-value lists", vec!["test.toml", "grid", "more than"]),
         ("[mesh]\nnx = 9223372036854775807\n".into(), "a mesh too large", vec!["test.toml:4", "mesh.nx", "at most"]),
-        ("[mesh]\nelement_size = 1e-300\n".into(), "an element size of 1e-300", vec!["test.toml:4", "mesh.element_size"]),
+        (
+            "[mesh]\nelement_size = 1e-300\n".into(),
+            "an element size of 1e-300",
+            vec!["test.toml:4", "mesh.element_size"],
+        ),
         ("[load]\ndelta = [3.0, 3.0]\n".into(), "a value twice", vec!["test.toml:4", "load.delta", "twice"]),
-        ("[load]\ndelta = \"abc\"\n".into(), "a type error", vec!["test.toml:4", "load.delta", "expected a number, found a string"]),
-        ("[load]\ndelta = 3.0\ndelta = 2.0\n".into(), "a duplicate key", vec!["test.toml:5", "duplicate", "load.delta"]),
+        (
+            "[load]\ndelta = \"abc\"\n".into(),
+            "a type error",
+            vec!["test.toml:4", "load.delta", "expected a number, found a string"],
+        ),
+        (
+            "[load]\ndelta = 3.0\ndelta = 2.0\n".into(),
+            "a duplicate key",
+            vec!["test.toml:5", "duplicate", "load.delta"],
+        ),
         ("[material]\nE = 1e-320\n".into(), "a subnormal modulus", vec!["test.toml:4", "material.E"]),
         ("[geometry]\nthickness = 1e-320\n".into(), "a subnormal thickness", vec!["test.toml:4", "geometry.thickness"]),
     ];
@@ -188,10 +232,61 @@ fn the_audit_inputs_are_refused_naming_the_file_line_and_key() {
 fn fuzzed_study_files_are_solved_or_refused_never_panicking() {
     let n: usize = std::env::var("WRINKLE_FUZZ_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(300);
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("studies");
-    let mut seeds: Vec<String> = std::fs::read_dir(&dir).unwrap().flatten().filter(|e| e.path().extension().is_some_and(|x| x == "toml")).map(|e| std::fs::read_to_string(e.path()).unwrap()).collect();
+    let mut seeds: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .flatten()
+        .filter(|e| e.path().extension().is_some_and(|x| x == "toml"))
+        .map(|e| std::fs::read_to_string(e.path()).unwrap())
+        .collect();
     seeds.sort();
-    let values = ["0", "-1", "1e-320", "1e308", "nan", "inf", "-inf", "9223372036854775807", "\"\"", "\"abc\"", "[]", "[1, 2]", "[1.0, \"a\"]", "true", "{ from = 5, to = 1 }", "{ from = 1 }", "0.5", "3", "[[1]]", "1979-05-27"];
-    let keys = ["nx", "ny", "element_size", "thickness", "E", "nu", "delta", "P", "amplitude", "seed", "mode", "antisymmetric", "method", "alpha", "r_tol", "nr_max_iter", "max_steps", "history_stride", "line_search", "max_wall_s", "kind", "section_at", "fields", "bogus"];
+    let values = [
+        "0",
+        "-1",
+        "1e-320",
+        "1e308",
+        "nan",
+        "inf",
+        "-inf",
+        "9223372036854775807",
+        "\"\"",
+        "\"abc\"",
+        "[]",
+        "[1, 2]",
+        "[1.0, \"a\"]",
+        "true",
+        "{ from = 5, to = 1 }",
+        "{ from = 1 }",
+        "0.5",
+        "3",
+        "[[1]]",
+        "1979-05-27",
+    ];
+    let keys = [
+        "nx",
+        "ny",
+        "element_size",
+        "thickness",
+        "E",
+        "nu",
+        "delta",
+        "P",
+        "amplitude",
+        "seed",
+        "mode",
+        "antisymmetric",
+        "method",
+        "alpha",
+        "r_tol",
+        "nr_max_iter",
+        "max_steps",
+        "history_stride",
+        "line_search",
+        "max_wall_s",
+        "kind",
+        "section_at",
+        "fields",
+        "bogus",
+    ];
     let mut rng: u64 = 0x9e3779b97f4a7c15;
     let mut next = |m: usize| {
         rng ^= rng << 13;
@@ -233,26 +328,41 @@ fn fuzzed_study_files_are_solved_or_refused_never_panicking() {
             Err(e) => {
                 refused += 1;
                 let msg = e.to_string();
-                assert!(msg.starts_with(&format!("fuzz-{i}.toml:")), "input {i}: the message does not name the file and a line: {msg}\n{text}");
+                assert!(
+                    msg.starts_with(&format!("fuzz-{i}.toml:")),
+                    "input {i}: the message does not name the file and a line: {msg}\n{text}"
+                );
                 assert!(!msg.starts_with(&format!("fuzz-{i}.toml:0:")), "input {i}: line 0: {msg}\n{text}");
             }
             Ok(s) => {
                 accepted += 1;
-                let cases = std::panic::catch_unwind(|| s.cases()).unwrap_or_else(|_| panic!("input {i} panicked the grid:\n{text}"));
+                let cases = std::panic::catch_unwind(|| s.cases())
+                    .unwrap_or_else(|_| panic!("input {i} panicked the grid:\n{text}"));
                 assert!(!cases.is_empty(), "input {i}: accepted with no case");
                 // The first case on a tiny mesh and budget: it must end with an outcome.
                 let mut case = cases[0].clone();
-                case.params.set(&wrinkle::scene::NX, wrinkle::param::Value::UInt(if case.scene == wrinkle::scene::SceneKind::Toggle { 1 } else { 4 }));
-                case.params.set(&wrinkle::scene::NY, wrinkle::param::Value::UInt(if case.scene == wrinkle::scene::SceneKind::Toggle { 1 } else { 2 }));
+                case.params.set(
+                    &wrinkle::scene::NX,
+                    wrinkle::param::Value::UInt(if case.scene == wrinkle::scene::SceneKind::Toggle { 1 } else { 4 }),
+                );
+                case.params.set(
+                    &wrinkle::scene::NY,
+                    wrinkle::param::Value::UInt(if case.scene == wrinkle::scene::SceneKind::Toggle { 1 } else { 2 }),
+                );
                 case.solver.budget.max_steps = 50;
                 case.solver.budget.max_iterations = case.solver.budget.max_iterations.min(5);
-                let (result, _) = std::panic::catch_unwind(|| wrinkle::study::case::run_case(&case, s.output.section_at)).unwrap_or_else(|_| panic!("input {i} panicked the solve:\n{text}"));
+                let (result, _) =
+                    std::panic::catch_unwind(|| wrinkle::study::case::run_case(&case, s.output.section_at))
+                        .unwrap_or_else(|_| panic!("input {i} panicked the solve:\n{text}"));
                 assert!(!result.metrics.outcome.is_empty());
             }
         }
     }
     eprintln!("{n} fuzzed inputs: {accepted} accepted and run, {refused} refused, 0 panics");
-    assert!(accepted > n / 20 && refused > n / 5, "the mutations explore both sides ({accepted} accepted, {refused} refused)");
+    assert!(
+        accepted > n / 20 && refused > n / 5,
+        "the mutations explore both sides ({accepted} accepted, {refused} refused)"
+    );
 }
 
 /// The kill test: `wrinkle run` of a 20-case study killed with SIGKILL at a random time, then
@@ -292,7 +402,15 @@ fn a_study_killed_at_random_times_resumes_to_the_uninterrupted_result() {
         let _ = child.wait();
         // The cases finished before the kill, with their files' modification times.
         let finished: Vec<(PathBuf, std::time::SystemTime)> = std::fs::read_dir(out.join("cases"))
-            .map(|d| d.flatten().filter(|e| e.file_name().to_string_lossy().ends_with(".summary.parquet") && !e.file_name().to_string_lossy().starts_with('.')).map(|e| (e.path(), e.metadata().unwrap().modified().unwrap())).collect())
+            .map(|d| {
+                d.flatten()
+                    .filter(|e| {
+                        e.file_name().to_string_lossy().ends_with(".summary.parquet")
+                            && !e.file_name().to_string_lossy().starts_with('.')
+                    })
+                    .map(|e| (e.path(), e.metadata().unwrap().modified().unwrap()))
+                    .collect()
+            })
             .unwrap_or_default();
         // Item 2: cases are written as they finish (0.2.0 at --jobs 1 wrote none before the end).
         if frac > 0.5 {
@@ -301,7 +419,12 @@ fn a_study_killed_at_random_times_resumes_to_the_uninterrupted_result() {
         let resumed = run(&out, jobs, true).output().unwrap();
         assert!(resumed.status.success(), "{}", String::from_utf8_lossy(&resumed.stderr));
         for (f, t) in &finished {
-            assert_eq!(std::fs::metadata(f).unwrap().modified().unwrap(), *t, "trial {trial}: {} was solved again", f.display());
+            assert_eq!(
+                std::fs::metadata(f).unwrap().modified().unwrap(),
+                *t,
+                "trial {trial}: {} was solved again",
+                f.display()
+            );
         }
         let got = summary_without_wall_time(&out);
         assert!(got.equals_missing(&expected), "trial {trial}, jobs {jobs}: resumed result differs");
@@ -329,7 +452,9 @@ fn the_residual_measure_does_not_sit_on_round_off() {
         assert!(r.dr_steps + r.nr_iterations <= 2, "{method}: {} steps", r.dr_steps + r.nr_iterations);
         assert!(r.strain_energy.abs() < 1e-20, "{method}: W {}", r.strain_energy);
     }
-    let (model, tip) = wrinkle::verify::cantilever::strip(10.0, 16, [0.0, 0.0, 4e-6], [0.0; 3], wrinkle::element::Formulation::Mitc4).unwrap();
+    let (model, tip) =
+        wrinkle::verify::cantilever::strip(10.0, 16, [0.0, 0.0, 4e-6], [0.0; 3], wrinkle::element::Formulation::Mitc4)
+            .unwrap();
     let mut state = State::reference(&model);
     let rep = Newton::new(&model, NewtonSettings { r_tol: 1e-10, max_iter: 30 }).unwrap().solve(&mut state, 1.0);
     assert_eq!(rep.outcome, Outcome::Converged, "R {:e} after {} iterations", rep.residual, rep.history.len());

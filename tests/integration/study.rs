@@ -52,28 +52,72 @@ fn bad_input_is_refused_naming_the_key_and_the_line() {
         ("[mesh]\nnx = 0\n", "nx < 1", &["test.toml:4", "mesh.nx", ">= 1"]),
         ("[mesh]\nny = -3\n", "negative integer", &["test.toml:4", "non-negative"]),
         ("[load]\ndelta = []\n", "empty list", &["test.toml:4", "load.delta", "empty"]),
-        ("[imperfection]\nseed = { from = 9, to = 2 }\n", "inverted seed range", &["test.toml:4", "imperfection.seed", "inverted"]),
+        (
+            "[imperfection]\nseed = { from = 9, to = 2 }\n",
+            "inverted seed range",
+            &["test.toml:4", "imperfection.seed", "inverted"],
+        ),
         ("[solver]\nmethod = [\"hybrid\", \"magic\"]\n", "unknown method", &["test.toml:4", "solver.method", "magic"]),
         ("[solver]\nalpha = 1.5\n", "alpha outside (0, 1]", &["test.toml:4", "solver.alpha"]),
         ("[load]\nP = 300.0\n", "a toggle key on a membrane", &["test.toml:4", "load.P"]),
         ("[output]\nfields = 1\n", "wrong type for a flag", &["test.toml:4"]),
-        ("[output]\nsection_at = 500.0\n", "section line outside the sheet", &["test.toml:4", "output.section_at", "outside"]),
+        (
+            "[output]\nsection_at = 500.0\n",
+            "section line outside the sheet",
+            &["test.toml:4", "output.section_at", "outside"],
+        ),
         ("[solver]\nline_search = \"yes\"\n", "wrong type for line_search", &["test.toml:4", "boolean"]),
-        ("[solver]\nmethod = \"kinetic\"\nline_search = true\n", "line search without the hybrid", &["test.toml:5", "solver.line_search", "no case", "hybrid"]),
-        ("[load]\ndelta = \"abc\"\n", "a type error names the key", &["test.toml:4", "load.delta", "expected a number, found a string"]),
+        (
+            "[solver]\nmethod = \"kinetic\"\nline_search = true\n",
+            "line search without the hybrid",
+            &["test.toml:5", "solver.line_search", "no case", "hybrid"],
+        ),
+        (
+            "[load]\ndelta = \"abc\"\n",
+            "a type error names the key",
+            &["test.toml:4", "load.delta", "expected a number, found a string"],
+        ),
         ("[load]\ndelta = [3.0, 3.0]\n", "a value twice", &["test.toml:4", "load.delta", "twice"]),
-        ("[imperfection]\nseed = { from = 0, to = 9223372036854775807 }\n", "a seed range too long to allocate", &["test.toml:4", "imperfection.seed", "more than"]),
+        (
+            "[imperfection]\nseed = { from = 0, to = 9223372036854775807 }\n",
+            "a seed range too long to allocate",
+            &["test.toml:4", "imperfection.seed", "more than"],
+        ),
         ("[mesh]\nnx = 9223372036854775807\n", "a mesh too large", &["test.toml:4", "mesh.nx", "at most"]),
         ("[mesh]\nelement_size = 1e-300\n", "an element size too small", &["test.toml:4", "mesh.element_size"]),
-        ("[solver]\nhistory_stride = [1, 2]\n", "a study-wide key given a list", &["test.toml:4", "solver.history_stride", "one value"]),
+        (
+            "[solver]\nhistory_stride = [1, 2]\n",
+            "a study-wide key given a list",
+            &["test.toml:4", "solver.history_stride", "one value"],
+        ),
         ("[solver]\nmax_wall_s = 0.0\n", "a zero time limit", &["test.toml:4", "solver.max_wall_s"]),
         ("[load]\npath = []\n", "an empty path", &["test.toml:4", "load.path", "no level"]),
         ("[output]\nvtu_stride = 10\n", "vtu_stride without vtu", &["test.toml:4", "output.vtu_stride", "vtu = true"]),
-        ("[solver]\nrelaxation = \"viscous\"\n", "an unknown relaxation", &["test.toml:4", "solver.relaxation", "kinetic"]),
-        ("[solver]\nmethod = \"ptc\"\nrelaxation = \"fire\"\n", "a relaxation without the hybrid", &["test.toml:5", "solver.relaxation", "no case"]),
-        ("[solver]\nnewton_phase = \"levenberg\"\n", "an unknown Newton phase", &["test.toml:4", "solver.newton_phase", "trust_region"]),
-        ("[solver]\nmethod = \"lbfgs\"\nnewton_phase = \"trust_region\"\n", "a Newton phase without the hybrid", &["test.toml:5", "solver.newton_phase", "no case"]),
-        ("[solver]\nmethod = \"hybrid\"\nnewton_phase = \"trust_region\"\nline_search = true\n", "a line search in trust-region phases", &["test.toml:6", "solver.line_search", "no case"]),
+        (
+            "[solver]\nrelaxation = \"viscous\"\n",
+            "an unknown relaxation",
+            &["test.toml:4", "solver.relaxation", "kinetic"],
+        ),
+        (
+            "[solver]\nmethod = \"ptc\"\nrelaxation = \"fire\"\n",
+            "a relaxation without the hybrid",
+            &["test.toml:5", "solver.relaxation", "no case"],
+        ),
+        (
+            "[solver]\nnewton_phase = \"levenberg\"\n",
+            "an unknown Newton phase",
+            &["test.toml:4", "solver.newton_phase", "trust_region"],
+        ),
+        (
+            "[solver]\nmethod = \"lbfgs\"\nnewton_phase = \"trust_region\"\n",
+            "a Newton phase without the hybrid",
+            &["test.toml:5", "solver.newton_phase", "no case"],
+        ),
+        (
+            "[solver]\nmethod = \"hybrid\"\nnewton_phase = \"trust_region\"\nline_search = true\n",
+            "a line search in trust-region phases",
+            &["test.toml:6", "solver.line_search", "no case"],
+        ),
         ("[load]\npath = [1.0, \"two\"]\n", "a path with a word", &["test.toml:4", "load.path", "a number as a level"]),
         ("[load]\npath = 3.0\n", "a path that is no list", &["test.toml:4", "load.path", "a list of numbers"]),
         ("[load]\npath = [1.0, nan]\n", "a non-finite level", &["test.toml:4", "load.path", "level 2"]),
@@ -114,7 +158,13 @@ fn the_binary_exits_non_zero_with_a_one_line_reason_and_solves_nothing() {
     let file = dir.join("bad.toml");
     std::fs::write(&file, "name = \"bad\"\nscene = \"shear\"\n[geometry]\nthickness = 0.0\n").unwrap();
     let out = dir.join("out");
-    let run = std::process::Command::new(env!("CARGO_BIN_EXE_wrinkle")).args(["run"]).arg(&file).arg("--out").arg(&out).output().unwrap();
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_wrinkle"))
+        .args(["run"])
+        .arg(&file)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
     assert!(!run.status.success());
     let stderr = String::from_utf8_lossy(&run.stderr);
     assert_eq!(stderr.trim().lines().count(), 1, "one line: {stderr}");
@@ -161,7 +211,12 @@ fn resume_skips_complete_cases_and_redoes_torn_ones() {
 #[test]
 fn case_ids_are_stable_when_the_grid_grows() {
     let small = parse(SMALL).unwrap();
-    let grown = parse(&SMALL.replace("P = [300.0, 700.0]", "P = [100.0, 300.0, 500.0, 700.0]").replace("[\"hybrid\", \"kinetic\"]", "[\"hybrid\", \"kinetic\", \"adaptive\"]")).unwrap();
+    let grown = parse(
+        &SMALL
+            .replace("P = [300.0, 700.0]", "P = [100.0, 300.0, 500.0, 700.0]")
+            .replace("[\"hybrid\", \"kinetic\"]", "[\"hybrid\", \"kinetic\", \"adaptive\"]"),
+    )
+    .unwrap();
     let a = small.cases();
     let b = grown.cases();
     assert_eq!(b.len(), 12);
@@ -177,7 +232,13 @@ fn case_ids_are_stable_when_the_grid_grows() {
 /// An extension key's grid (`keys` added to SMALL's `[solver]`), checked against SMALL's: `total`
 /// cases; every SMALL id kept, on a case `is_old` accepts; and the cases `is_new` selects, two
 /// (one per load), hybrid only, labelled `label`, each with an id of its own. Returns those.
-fn extension_cases(keys: &str, total: usize, is_old: impl Fn(&Case) -> bool, is_new: impl Fn(&Case) -> bool, label: &str) -> Vec<Case> {
+fn extension_cases(
+    keys: &str,
+    total: usize,
+    is_old: impl Fn(&Case) -> bool,
+    is_new: impl Fn(&Case) -> bool,
+    label: &str,
+) -> Vec<Case> {
     let a = parse(SMALL).unwrap().cases();
     let b = parse(&SMALL.replace("history_stride = 100", &format!("history_stride = 100\n{keys}"))).unwrap().cases();
     assert_eq!(b.len(), total);
@@ -196,7 +257,13 @@ fn extension_cases(keys: &str, total: usize, is_old: impl Fn(&Case) -> bool, is_
 #[test]
 fn the_line_search_key_adds_hybrid_cases_only_and_keeps_the_old_ids() {
     // 2 loads × (hybrid, hybrid + line search, kinetic).
-    extension_cases("line_search = [false, true]", 6, |d| d.solver.hybrid.step == NewtonStep::Full, |c| c.solver.hybrid.step == NewtonStep::EnergyLineSearch, "hybrid + line search");
+    extension_cases(
+        "line_search = [false, true]",
+        6,
+        |d| d.solver.hybrid.step == NewtonStep::Full,
+        |c| c.solver.hybrid.step == NewtonStep::EnergyLineSearch,
+        "hybrid + line search",
+    );
 }
 
 /// The Newton phase is an extension key like the line search: grids without it keep their
@@ -208,8 +275,17 @@ fn the_newton_phase_key_adds_hybrid_cases_only_and_keeps_the_old_ids() {
     // 2 loads × (hybrid, hybrid + line search, hybrid + trust region, kinetic).
     let keys = "newton_phase = [\"newton\", \"trust_region\"]\nline_search = [false, true]";
     let is_old = |d: &Case| d.solver.hybrid.newton == NewtonPhase::Newton && d.solver.hybrid.step == NewtonStep::Full;
-    let trust = extension_cases(keys, 8, is_old, |c| c.solver.hybrid.newton == NewtonPhase::TrustRegion, "hybrid + newton trust_region");
-    assert!(trust.iter().all(|c| c.solver.hybrid.step == NewtonStep::Full), "no line search in the trust region's phases");
+    let trust = extension_cases(
+        keys,
+        8,
+        is_old,
+        |c| c.solver.hybrid.newton == NewtonPhase::TrustRegion,
+        "hybrid + newton trust_region",
+    );
+    assert!(
+        trust.iter().all(|c| c.solver.hybrid.step == NewtonStep::Full),
+        "no line search in the trust region's phases"
+    );
 }
 
 #[test]
@@ -267,7 +343,13 @@ fn the_binary_exits_zero_when_cases_do_not_converge() {
     let file = dir.join("budget.toml");
     std::fs::write(&file, "name = \"budget\"\nscene = \"toggle\"\n[mesh]\nnx = 4\n[solver]\nmethod = [\"kinetic\", \"hybrid\"]\nmax_steps = 5\n").unwrap();
     let out = dir.join("out");
-    let run = std::process::Command::new(env!("CARGO_BIN_EXE_wrinkle")).args(["run", "--quiet"]).arg(&file).arg("--out").arg(&out).output().unwrap();
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_wrinkle"))
+        .args(["run", "--quiet"])
+        .arg(&file)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
     let df = wrinkle::output::parquet::read(&out.join("summary.parquet")).unwrap();
     assert_eq!(df.height(), 2);
@@ -310,8 +392,12 @@ fn vtu_files_hold_the_fields_of_every_case_and_the_collection_lists_them() {
     // last one not beyond the case's steps.
     for case in study.cases() {
         let steps = std::fs::read_to_string(out.join("vtu").join(format!("{}.steps.pvd", case.id))).unwrap();
-        let listed: Vec<u64> = steps.split("timestep=\"").skip(1).map(|t| t.split('"').next().unwrap().parse().unwrap()).collect();
-        assert!(!listed.is_empty() && listed.iter().all(|s| s % 40 == 0) && listed.windows(2).all(|w| w[0] < w[1]), "{listed:?}");
+        let listed: Vec<u64> =
+            steps.split("timestep=\"").skip(1).map(|t| t.split('"').next().unwrap().parse().unwrap()).collect();
+        assert!(
+            !listed.is_empty() && listed.iter().all(|s| s % 40 == 0) && listed.windows(2).all(|w| w[0] < w[1]),
+            "{listed:?}"
+        );
         for s in &listed {
             assert!(out.join("vtu").join(&case.id).join(format!("step_{s}.vtu")).is_file());
         }
@@ -344,7 +430,11 @@ fn a_load_path_writes_one_row_and_one_field_record_per_level() {
     assert_eq!(cases.len(), 2, "a list of paths is a grid axis");
     // The case's delta is its last level; the path enters the id.
     assert_eq!(cases[0].load(), 1.0);
-    assert!(cases[0].parameters().iter().any(|(k, v)| *k == "load_path" && v == "[1.0,2.0,1.0]"), "{:?}", cases[0].parameters());
+    assert!(
+        cases[0].parameters().iter().any(|(k, v)| *k == "load_path" && v == "[1.0,2.0,1.0]"),
+        "{:?}",
+        cases[0].parameters()
+    );
     study::run(&study, &opts(&out, 2)).unwrap();
     let path = wrinkle::output::parquet::read(&out.join("path.parquet")).unwrap();
     assert_eq!(path.height(), 4);
@@ -364,7 +454,10 @@ fn a_load_path_writes_one_row_and_one_field_record_per_level() {
     assert_eq!(uz[2 * n..], f.u.iter().map(|u| u[2]).collect::<Vec<_>>()[..]);
     // The resolved study names the paths and not delta, and gives the same cases again.
     let again = Study::load(&out.join("study.toml")).unwrap();
-    assert_eq!(again.cases().iter().map(|c| c.id.clone()).collect::<Vec<_>>(), cases.iter().map(|c| c.id.clone()).collect::<Vec<_>>());
+    assert_eq!(
+        again.cases().iter().map(|c| c.id.clone()).collect::<Vec<_>>(),
+        cases.iter().map(|c| c.id.clone()).collect::<Vec<_>>()
+    );
     // Resume: a case without its path file is not complete.
     std::fs::remove_file(out.join("cases").join(format!("{}.path.parquet", cases[0].id))).unwrap();
     let stats = study::run(&study, &RunOptions { resume: true, ..opts(&out, 2) }).unwrap();
@@ -382,10 +475,19 @@ fn a_mesh_file_in_the_built_in_order_reproduces_the_sheared_sheet() {
     // studies/meshes/shear-10mm.msh is ci-smoke's 38 x 13 mesh, written by gmsh in the
     // built-in node order; with its supports it is the same model, imperfection and start.
     let from_file = only_case("mesh-shear-structured.toml");
-    let built_in = Study::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/ci-smoke.toml")).unwrap().cases().into_iter().find(|c| c.solver.method.name() == "hybrid").unwrap();
+    let built_in = Study::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/ci-smoke.toml"))
+        .unwrap()
+        .cases()
+        .into_iter()
+        .find(|c| c.solver.method.name() == "hybrid")
+        .unwrap();
     // The resolved study (absolute mesh path, supports as tables) names the same case.
     let out = tmp("mesh-resolved");
-    let st = study::run(&Study::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/mesh-shear-structured.toml")).unwrap(), &opts(&out, 1)).unwrap();
+    let st = study::run(
+        &Study::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/mesh-shear-structured.toml")).unwrap(),
+        &opts(&out, 1),
+    )
+    .unwrap();
     assert_eq!(st.ran, 1);
     assert_eq!(Study::load(&out.join("study.toml")).unwrap().cases()[0].id, from_file.id);
     let (b, eb) = wrinkle::study::case::run_case(&built_in, None);
@@ -398,17 +500,27 @@ fn a_mesh_file_in_the_built_in_order_reproduces_the_sheared_sheet() {
     println!("mesh file {wa} mJ, {:?} crests; scene shear {wb} mJ, {:?} crests", u("crest_count"), mb.crest_count);
     assert!((wa - wb).abs() <= 1e-9 * wb, "{wa} against {wb} mJ");
     assert!(summary.column("converged").unwrap().bool().unwrap().get(0) == Some(true) && u("crest_count").unwrap() > 5);
-    assert_eq!((u("crest_count"), u("crest_count_central"), u("wrinkle_count"), u("negative_pivots")), (mb.crest_count, mb.crest_count_central, mb.wrinkle_count, mb.negative_pivots));
+    assert_eq!(
+        (u("crest_count"), u("crest_count_central"), u("wrinkle_count"), u("negative_pivots")),
+        (mb.crest_count, mb.crest_count_central, mb.wrinkle_count, mb.negative_pivots)
+    );
     assert_eq!(from_file.mesh_file.as_ref().unwrap().mesh.nodes.len(), 39 * 14);
     // The binary twin of the file reads to the same mesh (its hash differs: other bytes).
-    let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/mesh-shear-structured.toml")).unwrap();
+    let text =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/mesh-shear-structured.toml"))
+            .unwrap();
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("studies");
-    let binary = Study::parse(&text.replace("shear-10mm.msh", "shear-10mm-binary.msh"), &dir.join("binary.toml")).unwrap();
+    let binary =
+        Study::parse(&text.replace("shear-10mm.msh", "shear-10mm-binary.msh"), &dir.join("binary.toml")).unwrap();
     let (m1, m2) = (&binary.mesh_file.as_ref().unwrap().mesh, &from_file.mesh_file.as_ref().unwrap().mesh);
     // gmsh writes ASCII coordinates with 16 significant digits, binary ones exactly.
-    let gap = m1.nodes.iter().zip(&m2.nodes).flat_map(|(a, b)| (0..3).map(move |k| (a[k] - b[k]).abs())).fold(0.0, f64::max);
+    let gap =
+        m1.nodes.iter().zip(&m2.nodes).flat_map(|(a, b)| (0..3).map(move |k| (a[k] - b[k]).abs())).fold(0.0, f64::max);
     assert!(gap <= 1e-13 && m1.nodes.len() == m2.nodes.len(), "coordinates differ by {gap} mm");
-    assert!(m1.quads == m2.quads && m1.groups == m2.groups && m1.node_tags == m2.node_tags, "connectivity, groups or tags differ");
+    assert!(
+        m1.quads == m2.quads && m1.groups == m2.groups && m1.node_tags == m2.node_tags,
+        "connectivity, groups or tags differ"
+    );
     assert_ne!(binary.cases()[0].id, from_file.id, "the file's hash enters the id");
 }
 
@@ -418,10 +530,16 @@ fn bad_mesh_inputs_are_refused_with_the_file_and_what_is_wrong() {
     std::fs::create_dir_all(&dir).unwrap();
     let msh = STRIP_MSH;
     std::fs::write(dir.join("ok.msh"), msh).unwrap();
-    std::fs::write(dir.join("tri.msh"), msh.replace("2 9 3 2\n2 1 2 5 4\n3 2 3 6 5", "2 9 2 2\n2 1 2 5\n3 2 3 6")).unwrap();
+    std::fs::write(dir.join("tri.msh"), msh.replace("2 9 3 2\n2 1 2 5 4\n3 2 3 6 5", "2 9 2 2\n2 1 2 5\n3 2 3 6"))
+        .unwrap();
     std::fs::write(dir.join("cut.msh"), &msh[..msh.len() - 40]).unwrap();
     std::fs::write(dir.join("old.msh"), msh.replace("4.1 0 8", "2.2 0 8")).unwrap();
-    std::fs::write(dir.join("loose.msh"), msh.replace("1 6 1 6\n2 9 0 6\n1\n2\n3\n4\n5\n6\n", "1 7 1 7\n2 9 0 7\n1\n2\n3\n4\n5\n6\n7\n").replace("2 1 0\n$EndNodes", "2 1 0\n3 3 0\n$EndNodes")).unwrap();
+    std::fs::write(
+        dir.join("loose.msh"),
+        msh.replace("1 6 1 6\n2 9 0 6\n1\n2\n3\n4\n5\n6\n", "1 7 1 7\n2 9 0 7\n1\n2\n3\n4\n5\n6\n7\n")
+            .replace("2 1 0\n$EndNodes", "2 1 0\n3 3 0\n$EndNodes"),
+    )
+    .unwrap();
     let study = |file: &str, tail: &str| format!("name = \"m\"\nscene = \"mesh\"\n[mesh]\nfile = \"{file}\"\n{tail}");
     let support = "[[support]]\ngroup = \"left\"\nfix = \"all\"\n";
     let cases: &[(String, &[&str])] = &[
@@ -452,7 +570,13 @@ fn bad_mesh_inputs_are_refused_with_the_file_and_what_is_wrong() {
     // The binary: one line on stderr, exit status not 0, nothing written.
     std::fs::write(dir.join("tri.toml"), study("tri.msh", support)).unwrap();
     let out = dir.join("out");
-    let run = std::process::Command::new(env!("CARGO_BIN_EXE_wrinkle")).args(["run"]).arg(dir.join("tri.toml")).arg("--out").arg(&out).output().unwrap();
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_wrinkle"))
+        .args(["run"])
+        .arg(dir.join("tri.toml"))
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
     let stderr = String::from_utf8_lossy(&run.stderr);
     assert!(!run.status.success() && stderr.trim().lines().count() == 1 && stderr.contains("triangles"), "{stderr}");
     assert!(!out.exists());
@@ -467,13 +591,18 @@ fn an_edge_force_on_a_mesh_file_stretches_it_as_the_closed_form() {
     std::fs::create_dir_all(&dir).unwrap();
     let msh = STRIP_MSH;
     std::fs::write(dir.join("strip.msh"), msh).unwrap();
-    let text = |force: &str, factor: f64| format!("name = \"f\"\nscene = \"mesh\"\n[mesh]\nfile = \"strip.msh\"\n[material]\nnu = 0.0\n[load]\nfactor = {factor:?}\n[imperfection]\namplitude = 0.0\n[[support]]\ngroup = \"left\"\nfix = \"all\"\n[[force]]\ngroup = \"right\"\n{force}\n[solver]\nmethod = \"newton\"\nr_tol = 1e-20\n");
+    let text = |force: &str, factor: f64| {
+        format!("name = \"f\"\nscene = \"mesh\"\n[mesh]\nfile = \"strip.msh\"\n[material]\nnu = 0.0\n[load]\nfactor = {factor:?}\n[imperfection]\namplitude = 0.0\n[[support]]\ngroup = \"left\"\nfix = \"all\"\n[[force]]\ngroup = \"right\"\n{force}\n[solver]\nmethod = \"newton\"\nr_tol = 1e-20\n")
+    };
     let solve = |t: String| {
         let s = Study::parse(&t, &dir.join("f.toml")).unwrap();
         let (r, e) = wrinkle::study::case::run_case(&s.cases()[0], None);
         assert!(e.is_none() && r.metrics.converged, "{:?}", r.metrics.outcome);
         let (model, state, _) = r.fields.unwrap();
-        let right: Vec<f64> = (0..model.mesh.n_nodes()).filter(|&n| model.mesh.nodes[n][0] == 2.0).map(|n| state.displacement[n][0]).collect();
+        let right: Vec<f64> = (0..model.mesh.n_nodes())
+            .filter(|&n| model.mesh.nodes[n][0] == 2.0)
+            .map(|n| state.displacement[n][0])
+            .collect();
         (right, r.metrics.strain_energy_mJ.unwrap())
     };
     let (e, t, f) = (3530.0, 0.025, 0.6);
@@ -492,7 +621,10 @@ fn an_edge_force_on_a_mesh_file_stretches_it_as_the_closed_form() {
     // A force held at its value ignores the load factor: the same state at λ = 2.
     let (_, held) = solve(text("value = [0.6, 0.0, 0.0]\nscaled = false", 2.0));
     let (_, doubled) = solve(text("value = [0.3, 0.0, 0.0]", 2.0));
-    assert!((held - energy).abs() <= 1e-12 * energy && (doubled - energy).abs() <= 1e-12 * energy, "{held}, {doubled} against {energy} mJ");
+    assert!(
+        (held - energy).abs() <= 1e-12 * energy && (doubled - energy).abs() <= 1e-12 * energy,
+        "{held}, {doubled} against {energy} mJ"
+    );
 }
 
 #[test]
@@ -522,7 +654,9 @@ const STRIP_MSH: &str = "$MeshFormat\n4.1 0 8\n$EndMeshFormat\n$PhysicalNames\n3
 fn the_stretched_sheet_reports_cerda_and_mahadevans_wavelength() {
     // Issue 9 quotes λ = (2πLt)^½ / (3(1−ν²)γ)^¼ = 11.9 mm for the paper's stretched sheet
     // (L = 380, t = 0.025, ν = 0.3, γ = 25/380); the sheared sheet has no such column.
-    let text = |scene: &str| format!("name = \"cm\"\nscene = \"{scene}\"\n[mesh]\nnx = 19\nny = 10\n[solver]\nmethod = \"kinetic\"\nmax_steps = 10\n[output]\nfields = false\n");
+    let text = |scene: &str| {
+        format!("name = \"cm\"\nscene = \"{scene}\"\n[mesh]\nnx = 19\nny = 10\n[solver]\nmethod = \"kinetic\"\nmax_steps = 10\n[output]\nfields = false\n")
+    };
     let (r, _) = wrinkle::study::case::run_case(&parse(&text("tension")).unwrap().cases()[0], None);
     let cm = r.metrics.cerda_mahadevan_mm.unwrap();
     assert!((cm - 11.9).abs() < 0.05, "{cm} mm");
@@ -558,7 +692,10 @@ fn a_set_up_failure_is_a_row_with_its_reason_and_the_other_cases_run() {
     let out = tmp("setup-error");
     let st = study::run(&s, &opts(&out, 2)).unwrap();
     assert_eq!((st.ran, st.setup_failed), (2, 1));
-    let df = wrinkle::output::parquet::read(&out.join("summary.parquet")).unwrap().sort(["grid_sequence"], Default::default()).unwrap();
+    let df = wrinkle::output::parquet::read(&out.join("summary.parquet"))
+        .unwrap()
+        .sort(["grid_sequence"], Default::default())
+        .unwrap();
     let text = |c: &str| -> Vec<Option<String>> {
         let col = df.column(c).unwrap().str().unwrap().clone();
         (0..col.len()).map(|i| col.get(i).map(str::to_string)).collect()

@@ -79,7 +79,10 @@ fn stretched_sheet_tension_lines_run_along_the_stretch() {
     let tf = Membrane { nx: 38, ny: 20, formulation: Formulation::MembraneTf, ..Membrane::tension() };
     let (model, s, _) = solve_membrane(&tf, Method::Newton);
     let c = at_centre(&tf, &model, &s);
-    eprintln!("stretched: centre wrinkled {:.3}, tension {:.4} N/mm, direction {:.3} deg", c.wrinkled, c.tension, c.direction_deg);
+    eprintln!(
+        "stretched: centre wrinkled {:.3}, tension {:.4} N/mm, direction {:.3} deg",
+        c.wrinkled, c.tension, c.direction_deg
+    );
     assert_eq!(c.wrinkled, 1.0);
     assert!(c.direction_deg.abs() < 1.0, "{}", c.direction_deg);
     // Uniaxial tension far from the clamps: σ₁ = E E_xx with E_xx the Green strain of the
@@ -97,7 +100,13 @@ fn a_compressed_sheet_carries_no_load() {
     let (model, s, energy) = solve_membrane(&tf, Method::Newton);
     let c = at_centre(&tf, &model, &s);
     let taut = s.iter().filter(|e| e.state == MembraneState::Taut).count();
-    let (_, _, energy_tenth) = solve_membrane(&Membrane { element: ElementConstants { slack_stiffness: 0.1 * tf.element.slack_stiffness, ..tf.element }, ..tf }, Method::Newton);
+    let (_, _, energy_tenth) = solve_membrane(
+        &Membrane {
+            element: ElementConstants { slack_stiffness: 0.1 * tf.element.slack_stiffness, ..tf.element },
+            ..tf
+        },
+        Method::Newton,
+    );
     let (_, _, energy_stretched) = solve_membrane(&Membrane { delta: 5.0, ..tf }, Method::Newton);
     eprintln!("compressed: {taut} taut elements, centre tension {:.3e} N/mm, energy {energy:.4e} mJ (eta / 10: {energy_tenth:.4e}; stretched by as much: {energy_stretched:.4e})", c.tension);
     assert_eq!(taut, 0);
@@ -111,10 +120,18 @@ fn every_method_reaches_the_same_tension_field() {
     // The tension field has one stable state: DR (with its mass from the elastic bound of the
     // tangent), the hybrid, Newton, PTC, L-BFGS and the trust region must all find it.
     let tf = Membrane { nx: 38, ny: 13, formulation: Formulation::MembraneTf, ..Membrane::shear() };
-    let energies: Vec<(Method, f64)> = [Method::Newton, Method::Ptc, Method::Hybrid, Method::Kinetic, Method::Adaptive, Method::Lbfgs, Method::TrustRegion]
-        .into_iter()
-        .map(|m| (m, solve_membrane(&tf, m).2))
-        .collect();
+    let energies: Vec<(Method, f64)> = [
+        Method::Newton,
+        Method::Ptc,
+        Method::Hybrid,
+        Method::Kinetic,
+        Method::Adaptive,
+        Method::Lbfgs,
+        Method::TrustRegion,
+    ]
+    .into_iter()
+    .map(|m| (m, solve_membrane(&tf, m).2))
+    .collect();
     eprintln!("{energies:?}");
     for (m, e) in &energies {
         assert!((e / energies[0].1 - 1.0).abs() < 1e-7, "{m:?}: {e} against Newton's {}", energies[0].1);

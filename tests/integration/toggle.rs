@@ -8,7 +8,11 @@ use wrinkle::scene::toggle::Toggle;
 use wrinkle::solver::{solve, HybridSettings, Method, NewtonPhase, Outcome, PtcController, SolverSettings};
 
 fn settings(method: Method) -> SolverSettings {
-    SolverSettings { method, hybrid: HybridSettings { r_tol_initial: 1e-5, u_tol_initial: 1e-5, ..HybridSettings::default() }, ..Default::default() }
+    SolverSettings {
+        method,
+        hybrid: HybridSettings { r_tol_initial: 1e-5, u_tol_initial: 1e-5, ..HybridSettings::default() },
+        ..Default::default()
+    }
 }
 
 /// The hybrid with the trust region's iteration in its Newton phases.
@@ -30,14 +34,27 @@ fn before_and_after_the_snap_all_dr_methods_agree_on_a_stable_equilibrium() {
     };
     // L-BFGS and the trust region descend Π to a stable state, so they must agree with DR too,
     // and so must the hybrid with trust-region Newton phases (`[solver] newton_phase`).
-    let runs = [("hybrid".to_string(), settings(Method::Hybrid)), ("kinetic".into(), settings(Method::Kinetic)), ("adaptive".into(), settings(Method::Adaptive)), with(Damping::Adaptive), with(Damping::Fire), ("lbfgs".into(), settings(Method::Lbfgs)), ("trust_region".into(), settings(Method::TrustRegion)), ("hybrid + trust_region".into(), hybrid_trust_region())];
+    let runs = [
+        ("hybrid".to_string(), settings(Method::Hybrid)),
+        ("kinetic".into(), settings(Method::Kinetic)),
+        ("adaptive".into(), settings(Method::Adaptive)),
+        with(Damping::Adaptive),
+        with(Damping::Fire),
+        ("lbfgs".into(), settings(Method::Lbfgs)),
+        ("trust_region".into(), settings(Method::TrustRegion)),
+        ("hybrid + trust_region".into(), hybrid_trust_region()),
+    ];
     for p in [300.0, 800.0] {
         let mut w = Vec::new();
         for (m, st) in &runs {
             let mut s = State::reference(&t.model);
             let r = solve(&t.model, st, &mut s, p).unwrap();
             assert_eq!(r.outcome, Outcome::Converged, "{m} at {p} N");
-            assert_eq!(r.final_inertia.map(|i| i.negative), Some(0), "{m} at {p} N: final tangent must be positive definite");
+            assert_eq!(
+                r.final_inertia.map(|i| i.negative),
+                Some(0),
+                "{m} at {p} N: final tangent must be positive definite"
+            );
             w.push((m.clone(), t.apex_deflection(&s)));
         }
         eprintln!("P = {p} N: {w:?}");
@@ -112,8 +129,15 @@ fn plain_newton_by_load_control_fails_at_700_n_where_the_hybrid_succeeds() {
         let mut s = State::reference(&t.model);
         let st = SolverSettings { load_steps: steps, ..settings(Method::Newton) };
         let r = solve(&t.model, &st, &mut s, 700.0).unwrap();
-        eprintln!("newton, {steps} load step(s) to 700 N: {} at apex {:.3} mm after {} iterations (R = {:.2e})", r.outcome, t.apex_deflection(&s), r.nr_iterations, r.residual);
-        let stable_far = r.converged() && r.final_inertia.map(|i| i.negative) == Some(0) && t.apex_deflection(&s) > 19.6;
+        eprintln!(
+            "newton, {steps} load step(s) to 700 N: {} at apex {:.3} mm after {} iterations (R = {:.2e})",
+            r.outcome,
+            t.apex_deflection(&s),
+            r.nr_iterations,
+            r.residual
+        );
+        let stable_far =
+            r.converged() && r.final_inertia.map(|i| i.negative) == Some(0) && t.apex_deflection(&s) > 19.6;
         newton_outcomes.push(stable_far);
     }
     // Newton fails or lands off the stable far branch (recorded above) ...
@@ -132,7 +156,13 @@ fn an_iteration_cap_sends_the_hybrid_back_to_dr_with_tightened_tolerances() {
     // multiply R_tol by α and U_tol by β, until DR alone reaches the final tolerance or Newton
     // starts close enough.
     let t = Toggle::default().build().unwrap();
-    let st = { let mut st = settings(Method::Hybrid); st.budget.max_iterations = 1; st.hybrid.alpha = 0.1; st.hybrid.beta = 0.5; st };
+    let st = {
+        let mut st = settings(Method::Hybrid);
+        st.budget.max_iterations = 1;
+        st.hybrid.alpha = 0.1;
+        st.hybrid.beta = 0.5;
+        st
+    };
     let mut s = State::reference(&t.model);
     let r = solve(&t.model, &st, &mut s, 300.0).unwrap();
     assert!(r.converged(), "{}", r.outcome);
@@ -142,7 +172,10 @@ fn an_iteration_cap_sends_the_hybrid_back_to_dr_with_tightened_tolerances() {
     for sw in &back {
         assert_eq!(sw.reason, wrinkle::solver::SwitchReason::IterationCap);
         expect = (expect.0 * 0.1, expect.1 * 0.5);
-        assert!((sw.r_tol / expect.0 - 1.0).abs() < 1e-12 && (sw.u_tol / expect.1 - 1.0).abs() < 1e-12, "{sw:?} vs {expect:?}");
+        assert!(
+            (sw.r_tol / expect.0 - 1.0).abs() < 1e-12 && (sw.u_tol / expect.1 - 1.0).abs() < 1e-12,
+            "{sw:?} vs {expect:?}"
+        );
     }
     eprintln!("switches: {:?}", r.switches);
 }
@@ -163,15 +196,27 @@ fn the_descent_methods_leave_the_perfect_toggles_symmetric_saddle_for_a_stable_s
     assert!(r.final_inertia.is_some_and(|i| i.negative >= 1), "the symmetric state is a saddle: {:?}", r.final_inertia);
     let saddle_potential = r.strain_energy - external_work(&t.model, &saddle, load);
     let ptc = PtcController::ALL.map(|c| (Method::Ptc, c));
-    for (m, ptc_controller) in [(Method::Lbfgs, PtcController::Ratio), (Method::TrustRegion, PtcController::Ratio)].into_iter().chain(ptc) {
+    for (m, ptc_controller) in
+        [(Method::Lbfgs, PtcController::Ratio), (Method::TrustRegion, PtcController::Ratio)].into_iter().chain(ptc)
+    {
         let mut s = saddle.clone();
         let q = solve(&t.model, &SolverSettings { ptc_controller, ..settings(m) }, &mut s, load).unwrap();
         let m = format!("{m} ({ptc_controller:?})");
         let potential = q.strain_energy - external_work(&t.model, &s, load);
-        eprintln!("saddle: apex {:.4} mm, Π {saddle_potential:.6}; {m}: {} apex {:.4} mm, Π {potential:.6}, {:?}, {} steps", t.apex_deflection(&saddle), q.outcome, t.apex_deflection(&s), q.final_inertia, q.nr_iterations);
+        eprintln!(
+            "saddle: apex {:.4} mm, Π {saddle_potential:.6}; {m}: {} apex {:.4} mm, Π {potential:.6}, {:?}, {} steps",
+            t.apex_deflection(&saddle),
+            q.outcome,
+            t.apex_deflection(&s),
+            q.final_inertia,
+            q.nr_iterations
+        );
         assert!(q.converged() && q.residual <= 1e-10, "{m}: {} at R = {}", q.outcome, q.residual);
         assert_eq!(q.final_inertia.map(|i| i.negative), Some(0), "{m}: stable end state");
-        assert!(potential < saddle_potential - 1e-6 * saddle_potential.abs(), "{m}: Π fell: {potential} against {saddle_potential}");
+        assert!(
+            potential < saddle_potential - 1e-6 * saddle_potential.abs(),
+            "{m}: Π fell: {potential} against {saddle_potential}"
+        );
         // L-BFGS and PTC end their descents in `descent::settle`; at R ≈ 0 on the saddle only
         // an escape moves them, and the report counts it (the trust region steps along
         // negative curvature inside its iteration instead).
@@ -195,7 +240,16 @@ fn the_hybrids_trust_region_phases_leave_the_saddle_its_newton_phases_stop_on_at
         let mut s = State::reference(&t.model);
         let r = solve(&t.model, st, &mut s, load).unwrap();
         let potential = r.strain_energy - external_work(&t.model, &s, load);
-        eprintln!("{}: {} apex {:.4} mm, Π {potential:.6}, {:?}, {} DR steps, {} NR iterations, {} switches", st.method, r.outcome, t.apex_deflection(&s), r.final_inertia, r.dr_steps, r.nr_iterations, r.switches.len());
+        eprintln!(
+            "{}: {} apex {:.4} mm, Π {potential:.6}, {:?}, {} DR steps, {} NR iterations, {} switches",
+            st.method,
+            r.outcome,
+            t.apex_deflection(&s),
+            r.final_inertia,
+            r.dr_steps,
+            r.nr_iterations,
+            r.switches.len()
+        );
         assert!(r.converged() && r.residual <= 1e-10, "{}: {} at R = {}", st.method, r.outcome, r.residual);
         (r.final_inertia.map(|i| i.negative), t.apex_deflection(&s), potential)
     };
@@ -204,5 +258,8 @@ fn the_hybrids_trust_region_phases_leave_the_saddle_its_newton_phases_stop_on_at
     let (negative, apex, potential) = end(&hybrid_trust_region());
     assert_eq!(negative, Some(0), "trust-region phases: stable end state");
     assert!(apex > 19.6, "trust-region phases: the far branch, apex {apex} mm");
-    assert!(potential < paper_potential - 1e-6 * paper_potential.abs(), "Π fell: {potential} against the saddle's {paper_potential}");
+    assert!(
+        potential < paper_potential - 1e-6 * paper_potential.abs(),
+        "Π fell: {potential} against the saddle's {paper_potential}"
+    );
 }

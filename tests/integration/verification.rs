@@ -17,7 +17,10 @@ fn check(rows: Result<Vec<Row>, VerifyError>, expected_rows: usize) {
     let rows = rows.expect("benchmark evaluates");
     assert_eq!(rows.len(), expected_rows, "every reference value is compared");
     for r in &rows {
-        eprintln!("{} | {} | ref {} | got {} | err {:.3e} | tol {}", r.benchmark, r.quantity, r.reference, r.computed, r.rel_error, r.tolerance);
+        eprintln!(
+            "{} | {} | ref {} | got {} | err {:.3e} | tol {}",
+            r.benchmark, r.quantity, r.reference, r.computed, r.rel_error, r.tolerance
+        );
     }
     let failed: Vec<&Row> = rows.iter().filter(|r| !r.pass()).collect();
     assert!(failed.is_empty(), "failed rows: {failed:#?}");
@@ -68,7 +71,8 @@ fn membrane_patch() {
 #[test]
 fn scordelis_lo_converges_from_below_with_refinement() {
     // MITC4 approaches the roof's value monotonically from below (MacNeal & Harder's tables).
-    let w: Vec<f64> = [4, 8, 16].iter().map(|&n| scordelis_lo::midside_deflection(n, Formulation::Mitc4).unwrap()).collect();
+    let w: Vec<f64> =
+        [4, 8, 16].iter().map(|&n| scordelis_lo::midside_deflection(n, Formulation::Mitc4).unwrap()).collect();
     eprintln!("Scordelis-Lo 4x4, 8x8, 16x16: {w:?}");
     assert!(w[0] < w[1] && w[1] < w[2] && w[2] < 0.3024 * 1.02, "{w:?}");
 }
@@ -98,7 +102,15 @@ fn corrugation_table() {
         for angle in [0.0, 30.0, 45.0] {
             for n in [14, 28, 56] {
                 let c = evaluate(n, angle, f).unwrap();
-                eprintln!("| {} | {angle} | {} | {:.4} | {:.4} | {:.4} | {:.4} |", f.name(), c.per_wavelength, c.total, c.parts[0], c.parts[1], c.parts[2]);
+                eprintln!(
+                    "| {} | {angle} | {} | {:.4} | {:.4} | {:.4} | {:.4} |",
+                    f.name(),
+                    c.per_wavelength,
+                    c.total,
+                    c.parts[0],
+                    c.parts[1],
+                    c.parts[2]
+                );
             }
         }
     }
@@ -121,7 +133,10 @@ fn corrugation_under_twist() {
     }
     let m7 = evaluate(28, 45.0, Formulation::Mitc4).unwrap();
     let m35 = evaluate(14, 45.0, Formulation::Mitc4).unwrap();
-    assert!((m7.total - 1.30).abs() < 0.03 && (m35.total - 10.3).abs() < 0.5 && (m7.parts[0] - 0.35).abs() < 0.02, "{m7:?} {m35:?}");
+    assert!(
+        (m7.total - 1.30).abs() < 0.03 && (m35.total - 10.3).abs() < 0.5 && (m7.parts[0] - 0.35).abs() < 0.02,
+        "{m7:?} {m35:?}"
+    );
     let n7 = evaluate(28, 45.0, Formulation::Mitc4NoTwist).unwrap();
     let n14 = evaluate(56, 45.0, Formulation::Mitc4NoTwist).unwrap();
     let m14 = evaluate(56, 45.0, Formulation::Mitc4).unwrap();
