@@ -29,6 +29,7 @@
 
 pub mod assembly;
 pub mod element;
+pub mod math;
 pub mod model;
 pub mod output;
 pub mod parallel;
@@ -37,5 +38,5 @@ pub mod post;
 pub mod scene;
 pub mod solver;
 pub mod study;
-pub mod vec3;
+
 pub mod verify;

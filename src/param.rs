@@ -1,12 +1,14 @@
-//! The parameter registry: every tunable of a study is declared once, as a [`ParamDef`], by the
-//! module that owns it (`scene` for mesh, geometry, material and load; `scene::imperfection`;
-//! `scene::toggle`; `solver::settings`; `study::config` for the outputs). Everything else is
-//! derived from the declarations: parsing with file:line errors, validation, grid expansion,
-//! case ids, the resolved `study.toml`, the summary's parameter columns and the report's groups.
+//! How a study parameter is declared: every tunable of a study is one [`ParamDef`], declared
+//! by the module that owns it (`scene` for mesh, geometry, material and load;
+//! `scene::elements`; `scene::imperfection`; `scene::toggle`; `solver::params`;
+//! `study::config` for the outputs, `study::case` for grid sequencing). The registry that lists
+//! them all is assembled at the top, where the study is read (`study::registry`). Everything
+//! else is derived from the declarations: parsing with file:line errors, validation, grid
+//! expansion, case ids, the resolved `study.toml`, the summary's parameter columns and the
+//! report's groups.
 //!
 //! Adding a tunable: declare it in its owner's `PARAMS` and read it there (`Params::f64` …).
-
-use crate::scene::SceneKind;
+//! This file is on the ground floor: it imports nothing of the crate.
 
 /// The study-file spellings of an enum's variants, each written once beside its variant:
 /// `ALL` (the variants, in the order given, which is the declaration order), `NAMES` (their
@@ -39,6 +41,43 @@ macro_rules! spellings {
     };
 }
 pub(crate) use spellings;
+
+/// The scenes a study can run: the context of every declaration's default, check and
+/// applicability. What a scene builds is `scene`'s; this enum only names them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum SceneKind {
+    /// Williams's toggle (load P in N).
+    Toggle,
+    /// The sheared Kapton sheet (δ in mm).
+    Shear,
+    /// The stretched Kapton sheet (δ in mm).
+    Tension,
+    /// A gmsh mesh with the study's supports and forces (`scene::mesh_file`; load factor λ).
+    Mesh,
+}
+
+spellings!(SceneKind { Toggle => "toggle", Shear => "shear", Tension => "tension", Mesh => "mesh" });
+
+impl SceneKind {
+    /// True for the membranes (a mesh file is taken to be one: thin, imperfect, Kapton unless
+    /// the study says otherwise).
+    pub fn is_membrane(self) -> bool {
+        self != SceneKind::Toggle
+    }
+
+    /// True for the built-in membranes, the sheared and the stretched sheet.
+    pub fn is_builtin_membrane(self) -> bool {
+        matches!(self, SceneKind::Shear | SceneKind::Tension)
+    }
+}
+
+impl std::str::FromStr for SceneKind {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        SceneKind::from_name(s)
+            .ok_or_else(|| format!("unknown scene '{s}' (expected one of: {})", SceneKind::NAMES.join(", ")))
+    }
+}
 
 /// The type of a parameter's values.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -211,8 +250,7 @@ impl ParamDef {
 
 /// Check helpers shared by the declarations.
 pub mod checks {
-    use super::Value;
-    use crate::scene::SceneKind;
+    use super::{SceneKind, Value};
 
     /// Any value of the right kind.
     pub fn any(_: &Value, _: SceneKind) -> Result<(), String> {
@@ -313,9 +351,9 @@ pub struct Params {
 }
 
 impl Params {
-    /// Every parameter at its default for the scene.
-    pub fn defaults(scene: SceneKind) -> Params {
-        Params { scene, entries: registry().into_iter().map(|d| (d, d.default_in(scene))).collect() }
+    /// Every parameter of `registry` at its default for the scene.
+    pub fn defaults(scene: SceneKind, registry: &[&'static ParamDef]) -> Params {
+        Params { scene, entries: registry.iter().map(|&d| (d, d.default_in(scene))).collect() }
     }
 
     /// The entries, in registry order.
@@ -329,7 +367,7 @@ impl Params {
             .iter()
             .find(|(d, _)| std::ptr::eq(*d, def))
             .map(|(_, v)| *v)
-            .unwrap_or_else(|| panic!("{} is not in the registry (param::registry)", def.dotted()))
+            .unwrap_or_else(|| panic!("{} is not in the registry (study::registry)", def.dotted()))
     }
 
     /// Set a registered parameter (the value must have its kind).
@@ -425,54 +463,5 @@ impl Params {
                 })
             })
             .collect()
-    }
-}
-
-/// Every registered parameter, in the fixed order of grid expansion and case ids (the last
-/// case-scope parameter varies fastest). The order is part of the case-id contract.
-pub fn registry() -> Vec<&'static ParamDef> {
-    let owners: [&[&'static ParamDef]; 7] = [
-        crate::scene::PARAMS,
-        crate::element::PARAMS,
-        crate::scene::imperfection::PARAMS,
-        crate::scene::toggle::PARAMS,
-        crate::solver::settings::PARAMS,
-        crate::study::config::OUTPUT_PARAMS,
-        crate::study::ensemble::PARAMS,
-    ];
-    owners.into_iter().flatten().copied().collect()
-}
-
-/// The registered parameter `table.key`.
-pub fn find(table: &str, key: &str) -> Option<&'static ParamDef> {
-    registry().into_iter().find(|d| d.table == table && d.key == key)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn every_key_and_column_is_declared_once() {
-        let all = registry();
-        for (i, a) in all.iter().enumerate() {
-            for b in &all[i + 1..] {
-                assert!(a.dotted() != b.dotted(), "{} declared twice", a.dotted());
-                assert!(a.column.is_none() || a.column != b.column, "column {:?} declared twice", a.column);
-            }
-        }
-    }
-
-    #[test]
-    fn every_default_has_its_kind_and_passes_its_check() {
-        for scene in SceneKind::ALL {
-            for d in registry() {
-                let v = d.default_in(scene);
-                assert!(d.accepts(&v), "{}: default {v:?} is not {:?}", d.dotted(), d.kind);
-                if (d.applies)(scene) {
-                    assert_eq!((d.check)(&v, scene), Ok(()), "{} default in {scene:?}", d.dotted());
-                }
-            }
-        }
     }
 }

@@ -10,12 +10,11 @@
 //! count, and so is every solve built on them.
 
 use crate::element::mitc4::{Stiffness, ELEMENT_DOFS};
-use crate::element::ElementKinematics;
+use crate::math::vec3::dot;
 use crate::model::dofs::{DOFS_PER_NODE, ROT1, ROT2};
 use crate::model::state::State;
 use crate::model::Model;
 use crate::parallel::{ranges, Workers, NODE_PIECE};
-use crate::vec3::dot;
 
 const NONE: u32 = u32::MAX;
 
@@ -187,7 +186,7 @@ impl Assembler {
         let mut qe = [0.0; ELEMENT_DOFS];
         let mut energy = 0.0;
         for e in &model.elements {
-            let kin = ElementKinematics::gather(model, state, &e.nodes);
+            let kin = model.kinematics(state, &e.nodes);
             energy += e.internal_force(&kin, &mut qe);
             scatter_vector(&e.nodes, &qe, q_nodal);
         }
@@ -218,7 +217,7 @@ impl Assembler {
         let mut ke = [[0.0; ELEMENT_DOFS]; ELEMENT_DOFS];
         let mut energy = 0.0;
         for (e, map) in model.elements.iter().zip(&self.scatter) {
-            let kin = ElementKinematics::gather(model, state, &e.nodes);
+            let kin = model.kinematics(state, &e.nodes);
             energy += e.tangent_of(&kin, &mut qe, &mut ke, kind);
             scatter_vector(&e.nodes, &qe, q_nodal);
             for i in 0..ELEMENT_DOFS {
@@ -253,7 +252,7 @@ impl Assembler {
         self.workers.each(&mut pieces, |(range, vals)| {
             let mut qe = [0.0; ELEMENT_DOFS];
             for (e, v) in elements[range.clone()].iter().zip(vals.chunks_mut(FORCE_STRIDE)) {
-                let kin = ElementKinematics::gather(model, state, &e.nodes);
+                let kin = model.kinematics(state, &e.nodes);
                 v[0] = e.internal_force(&kin, &mut qe);
                 v[1..].copy_from_slice(&qe);
             }
@@ -300,7 +299,7 @@ impl Assembler {
                 let mut qe = [0.0; ELEMENT_DOFS];
                 let mut ke = [[0.0; ELEMENT_DOFS]; ELEMENT_DOFS];
                 for (e, v) in els.iter().zip(vals.chunks_mut(TANGENT_STRIDE)) {
-                    let kin = ElementKinematics::gather(model, state, &e.nodes);
+                    let kin = model.kinematics(state, &e.nodes);
                     v[0] = e.tangent_of(&kin, &mut qe, &mut ke, kind);
                     v[1..=ELEMENT_DOFS].copy_from_slice(&qe);
                     for (i, row) in ke.iter().enumerate() {
@@ -374,7 +373,6 @@ pub fn gather_free(model: &Model, nodal: &[f64], free: &mut [f64]) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::membrane::Membrane;
 
     /// F is linear in λ and moments follow the triads (F = λ Σ f, λ m·v₁, λ m·v₂ at the loaded
     /// nodes, zero elsewhere), however often one buffer is reused: `external_force` writes the
@@ -382,8 +380,8 @@ mod tests {
     #[test]
     fn external_force_is_lambda_times_the_loads_in_a_reused_buffer() {
         let mesh = crate::model::mesh::rectangle(2.0, 1.0, 2, 1).unwrap();
-        let section = crate::model::section::ShellSection::new(
-            crate::model::section::Material { youngs_modulus: 1.0, poisson_ratio: 0.3, density: 1.0 },
+        let section = crate::element::section::ShellSection::new(
+            crate::element::section::Material { youngs_modulus: 1.0, poisson_ratio: 0.3, density: 1.0 },
             0.1,
         )
         .unwrap();
@@ -415,10 +413,19 @@ mod tests {
     /// bit-identical (not merely close) for any thread count, across batch boundaries.
     #[test]
     fn threaded_assembly_is_bit_identical_to_sequential() {
-        // 64 × 48 = 3072 elements: helpers used for up to 3 threads, across tangent batches.
-        let m = Membrane { nx: 64, ny: 48, ..Membrane::shear() };
-        let (model, mut state) = m.build().unwrap();
-        // A strained, rotated state: the homogeneous shear plus a turn of every free triad.
+        // 64 × 48 = 3072 elements of a 380 × 128 × 0.025 mm Kapton sheet clamped at y = 0:
+        // helpers used for up to 3 threads, across tangent batches.
+        let mesh = crate::model::mesh::mapped_grid(64, 48, |a, b| [380.0 * a, 128.0 * b, 0.0]).unwrap();
+        let kapton = crate::element::section::Material { youngs_modulus: 3530.0, poisson_ratio: 0.3, density: 1.13e-9 };
+        let mut b =
+            crate::model::ModelBuilder::new(mesh, crate::element::section::ShellSection::new(kapton, 0.025).unwrap());
+        b.formulation(crate::element::Formulation::Mitc4Rm);
+        for n in 0..=64 {
+            b.clamp(n).unwrap();
+        }
+        let model = b.build().unwrap();
+        let mut state = State::reference(&model);
+        // A strained, rotated state: every free DOF moved, every free triad turned.
         let n = model.dofs.n_free();
         let du: Vec<f64> = (0..n).map(|i| 1e-3 * ((i * 37 % 101) as f64 / 101.0 - 0.5)).collect();
         state.apply_increment(&model, &du, 1.0);

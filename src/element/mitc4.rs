@@ -30,8 +30,8 @@
 
 use super::tension_field::TensionField;
 use super::{ElementKinematics, Formulation};
-use crate::model::section::ShellSection;
-use crate::vec3::{add, axpy, cross, dot, norm, normalize, scale, V3};
+use crate::element::section::ShellSection;
+use crate::math::vec3::{add, axpy, cross, dot, norm, normalize, scale, V3};
 
 /// Number of DOFs of one element.
 pub const ELEMENT_DOFS: usize = 20;

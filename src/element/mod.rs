@@ -2,14 +2,10 @@
 //! the tension-field membrane law.
 
 pub mod mitc4;
-pub mod rotation;
+pub mod section;
 pub mod tension_field;
 
-use crate::model::state::State;
-use crate::model::Model;
-use crate::param::{checks, InId, Kind, ParamDef, Params, Scope, Value};
-use crate::scene::SceneKind;
-use crate::vec3::V3;
+use crate::math::vec3::V3;
 
 /// How the four-node shell interpolates its strains.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
@@ -46,51 +42,7 @@ impl Formulation {
     pub fn is_tension_field(self) -> bool {
         self == Formulation::MembraneTf
     }
-
-    /// The formulation a scene gets when its study names none, by measurement (README, "Which
-    /// element the membranes need"): the sheared sheet, whose wrinkles cross the mesh lines at
-    /// 45°, takes `mitc4_rm`, which does not lock there; the stretched sheet, whose wrinkles
-    /// run along them (no locking: the corrugation test's 0° rows are the same for both),
-    /// keeps `mitc4`, because the hybrid with `mitc4_rm` stops on the flat saddle at the
-    /// paper's 2.5 mm mesh; the toggle keeps the paper's `mitc4`.
-    pub fn default_in(scene: SceneKind) -> Formulation {
-        match scene {
-            // A user's sheet may have its crests across the mesh lines: the element without
-            // membrane locking under twist.
-            SceneKind::Shear | SceneKind::Mesh => Formulation::Mitc4Rm,
-            SceneKind::Tension | SceneKind::Toggle => Formulation::Mitc4,
-        }
-    }
-
-    /// The formulation of a case.
-    pub fn from_params(p: &Params) -> Formulation {
-        Formulation::from_name(p.text(&KIND)).unwrap_or_default()
-    }
 }
-
-/// `[element] kind`.
-pub static KIND: ParamDef = ParamDef {
-    table: "element",
-    key: "kind",
-    column: Some("element"),
-    kind: Kind::Choice(Formulation::NAMES),
-    unit: "",
-    doc: "element: mitc4 (the paper's shell), mitc4_notwist (experimental: the bilinear twist taken off the membrane strains), mitc4_rm (one-point membrane quadrature with assumed-strain hourglass stabilisation: no membrane locking under twist) or membrane_tf (tension-field membrane, in-plane, membranes only)",
-    // Ids of 0.2.0 (all MITC4) stay what they were; cases that take 0.5.0's default for the
-    // sheared sheet (mitc4_rm) carry it in their ids.
-    in_id: InId::Unless(Value::Text("mitc4")),
-    scope: Scope::Case,
-    axis: None,
-    range: false,
-    default: |scene| Value::Text(Formulation::default_in(scene).name()),
-    check: |v, scene| match v {
-        Value::Text(name) if *name == Formulation::MembraneTf.name() && scene.membrane().is_none() => Err("membrane_tf is an in-plane membrane: it applies to the built-in membrane scenes (shear, tension), not to the toggle or a mesh file".into()),
-        _ => Ok(()),
-    },
-    applies: checks::every_scene,
-    relevant: checks::always,
-    label: None,
-};
 
 /// Default ε_hg of `mitc4_rm`, `[element] hourglass_stiffness`.
 pub const DEFAULT_HOURGLASS_STIFFNESS: f64 = 0.01;
@@ -111,70 +63,6 @@ impl Default for ElementConstants {
     }
 }
 
-impl ElementConstants {
-    /// The constants of a case.
-    pub fn from_params(p: &Params) -> ElementConstants {
-        ElementConstants { slack_stiffness: p.f64(&SLACK_STIFFNESS), hourglass_stiffness: p.f64(&HOURGLASS_STIFFNESS) }
-    }
-}
-
-/// Whether a case uses the one-point membrane.
-pub fn is_reduced_membrane(p: &Params) -> bool {
-    Formulation::from_params(p) == Formulation::Mitc4Rm
-}
-
-/// Whether a case uses the tension-field membrane.
-pub fn is_tension_field(p: &Params) -> bool {
-    Formulation::from_params(p).is_tension_field()
-}
-
-/// `[element] slack_stiffness`: η of the tension-field law.
-pub static SLACK_STIFFNESS: ParamDef = ParamDef {
-    table: "element",
-    key: "slack_stiffness",
-    column: Some("slack_stiffness"),
-    kind: Kind::Float,
-    unit: "",
-    doc: "tension-field law: the stiffness left to slack and wrinkled directions, as a fraction eta of the elastic one (membrane_tf only)",
-    in_id: InId::IfNotDefault,
-    scope: Scope::Case,
-    axis: None,
-    range: false,
-    default: |_| Value::Float(DEFAULT_SLACK_STIFFNESS),
-    check: |v, _| match v {
-        Value::Float(x) if x.is_finite() && *x >= 0.0 && *x < 1.0 => Ok(()),
-        v => Err(format!("must be a finite fraction in [0, 1), got {}", v.canonical())),
-    },
-    applies: |s| s.membrane().is_some(),
-    relevant: is_tension_field,
-    label: None,
-};
-
-/// `[element] hourglass_stiffness`: ε_hg of `mitc4_rm`.
-pub static HOURGLASS_STIFFNESS: ParamDef = ParamDef {
-    table: "element",
-    key: "hourglass_stiffness",
-    column: Some("hourglass_stiffness"),
-    kind: Kind::Float,
-    unit: "",
-    doc: "mitc4_rm: stiffness of the membrane hourglass modes, as a fraction of the assumed-strain (in-plane bending) stiffness (mitc4_rm only)",
-    in_id: InId::IfNotDefault,
-    scope: Scope::Case,
-    axis: None,
-    range: false,
-    default: |_| Value::Float(DEFAULT_HOURGLASS_STIFFNESS),
-    check: |v, _| match v {
-        Value::Float(x) if x.is_finite() && *x > 0.0 && *x <= 1.0 => Ok(()),
-        v => Err(format!("must be a finite fraction in (0, 1], got {}", v.canonical())),
-    },
-    applies: checks::every_scene,
-    relevant: is_reduced_membrane,
-    label: None,
-};
-
-/// The element parameters, in registry order.
-pub static PARAMS: &[&ParamDef] = &[&KIND, &SLACK_STIFFNESS, &HOURGLASS_STIFFNESS];
-
 /// Current kinematics of one element's four nodes, gathered by the caller into a stack value.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct ElementKinematics {
@@ -186,24 +74,6 @@ pub struct ElementKinematics {
     pub v1: [V3; 4],
     /// Current v₂ₖ (axis of β).
     pub v2: [V3; 4],
-}
-
-impl ElementKinematics {
-    /// Gather the element's nodes from a state.
-    #[inline]
-    pub fn gather(model: &Model, state: &State, nodes: &[usize; 4]) -> ElementKinematics {
-        let mut k = ElementKinematics::default();
-        for (c, &n) in nodes.iter().enumerate() {
-            let x0 = model.mesh.nodes[n];
-            let u = state.displacement[n];
-            k.x[c] = [x0[0] + u[0], x0[1] + u[1], x0[2] + u[2]];
-            let t = &state.triads[n];
-            k.d[c] = t.v3;
-            k.v1[c] = t.v1;
-            k.v2[c] = t.v2;
-        }
-        k
-    }
 }
 
 #[cfg(test)]

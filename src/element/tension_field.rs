@@ -34,7 +34,7 @@
 //! cap from 2 mm on (states switching at the taut–wrinkled border); the central shear lies
 //! 0.15 % above its η → 0 value (1e-5) at η = 1e-3, 0.01 % at 1e-4.
 
-use crate::model::section::Material;
+use crate::element::section::Material;
 
 /// Membrane state of a point or an element.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -184,7 +184,9 @@ impl TensionField {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::membrane::KAPTON;
+
+    /// The paper's Kapton (E = 3530 MPa, ν = 0.3).
+    const KAPTON: Material = Material { youngs_modulus: 3530.0, poisson_ratio: 0.3, density: 1.13e-9 };
 
     fn law(eta: f64) -> TensionField {
         TensionField::new(&KAPTON, 0.025, eta)

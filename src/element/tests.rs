@@ -1,11 +1,11 @@
 //! Property tests of the MITC4 kernel against invariants and finite differences.
 
 use super::mitc4::{DirectorGradient, Mitc4, ELEMENT_DOFS};
-use super::rotation::{left_jacobian, rotation_matrix, Triad};
 use super::ElementKinematics;
 use super::Formulation;
-use crate::model::section::{Material, ShellSection};
-use crate::vec3::{add, axpy, cross, dot, mat_vec, normalize, scale, V3};
+use crate::element::section::{Material, ShellSection};
+use crate::math::rotation::{left_jacobian, rotation_matrix, Triad};
+use crate::math::vec3::{add, axpy, cross, dot, mat_vec, normalize, scale, V3};
 
 /// A tiny portable generator (SplitMix64) so the tests need no extra crate.
 struct Rng(u64);

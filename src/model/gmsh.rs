@@ -8,7 +8,7 @@
 //! nodes are the nodes of every element (of any dimension, points included) on an entity that
 //! carries it, and the nodes classified on such an entity.
 
-use crate::vec3::V3;
+use crate::math::vec3::V3;
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 
 /// A mesh read from a MSH 4.1 file.

@@ -1,7 +1,7 @@
 //! External loads at load factor λ = 1: nodal forces (N), nodal moments (N·mm), consistent
 //! nodal forces of a uniform load per unit reference area (N/mm²); all scale with λ.
 
-use crate::vec3::V3;
+use crate::math::vec3::V3;
 
 /// The load pattern at λ = 1.
 #[derive(Clone, Debug, Default)]

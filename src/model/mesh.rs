@@ -2,7 +2,7 @@
 //! (cylindrical panel, hemisphere with a hole, three-patch hemisphere) and nodal directors.
 
 use super::ModelError;
-use crate::vec3::{add, cross, dot, norm, normalize, scale, sub, V3};
+use crate::math::vec3::{add, cross, dot, norm, normalize, scale, sub, V3};
 
 /// Reference geometry of a shell mesh: node coordinates (mm), 4-node elements numbered
 /// counter-clockwise about the director, and one unit director per node.

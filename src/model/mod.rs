@@ -4,16 +4,17 @@ pub mod dofs;
 pub mod gmsh;
 pub mod loads;
 pub mod mesh;
-pub mod section;
+
 pub mod state;
 
 use crate::element::mitc4::Mitc4;
-use crate::element::rotation::Triad;
-use crate::vec3::{cross, dot, norm, V3};
+use crate::element::section::{SectionError, ShellSection};
+use crate::element::ElementKinematics;
+use crate::math::rotation::Triad;
+use crate::math::vec3::{cross, dot, norm, V3};
 use dofs::{Dof, DofMap, DOFS_PER_NODE, ROT1, ROT2, UZ};
 use loads::Loads;
 use mesh::Mesh;
-use section::ShellSection;
 
 /// Errors building a model.
 #[derive(Debug, thiserror::Error)]
@@ -37,6 +38,12 @@ pub enum ModelError {
     },
 }
 
+impl From<SectionError> for ModelError {
+    fn from(e: SectionError) -> Self {
+        ModelError::InvalidSection(e.0)
+    }
+}
+
 /// An immutable, solvable model.
 #[derive(Clone, Debug)]
 pub struct Model {
@@ -50,6 +57,24 @@ pub struct Model {
     pub loads: Loads,
     /// Precomputed MITC4 element data, one per mesh element.
     pub elements: Vec<Mitc4>,
+}
+
+impl Model {
+    /// The current kinematics of one element's nodes, gathered from a state into a stack value.
+    #[inline]
+    pub fn kinematics(&self, state: &state::State, nodes: &[usize; 4]) -> ElementKinematics {
+        let mut k = ElementKinematics::default();
+        for (c, &n) in nodes.iter().enumerate() {
+            let x0 = self.mesh.nodes[n];
+            let u = state.displacement[n];
+            k.x[c] = [x0[0] + u[0], x0[1] + u[1], x0[2] + u[2]];
+            let t = &state.triads[n];
+            k.d[c] = t.v3;
+            k.v1[c] = t.v1;
+            k.v2[c] = t.v2;
+        }
+        k
+    }
 }
 
 /// Collects constraints and loads, then builds the immutable `Model`.
@@ -130,7 +155,7 @@ impl ModelBuilder {
     /// symmetry or hinge condition). The axis must coincide with the node's v₁ or v₂.
     pub fn fix_rotation_about(&mut self, node: usize, axis: V3) -> Result<&mut Self, ModelError> {
         self.check_node(node)?;
-        let a = crate::vec3::normalize(axis);
+        let a = crate::math::vec3::normalize(axis);
         let t = self.triads[node];
         let k = if dot(a, t.v1).abs() > 1.0 - 1e-9 {
             ROT1
@@ -150,7 +175,7 @@ impl ModelBuilder {
     /// displacement along the normal, no rotation about the in-plane tangent v₃ × n.
     pub fn symmetry(&mut self, node: usize, plane_normal: V3) -> Result<&mut Self, ModelError> {
         self.check_node(node)?;
-        let n = crate::vec3::normalize(plane_normal);
+        let n = crate::math::vec3::normalize(plane_normal);
         let axis_dof = (0..3)
             .find(|&i| (n[i].abs() - 1.0).abs() < 1e-12)
             .ok_or_else(|| ModelError::InvalidBoundary(format!("symmetry plane normal {n:?} must be a global axis")))?;
@@ -182,7 +207,7 @@ impl ModelBuilder {
             let x: [V3; 4] = conn.map(|n| self.mesh.nodes[n]);
             let shares = crate::element::mitc4::nodal_area_shares(&x);
             for (c, &n) in conn.iter().enumerate() {
-                self.loads.forces.push((n, crate::vec3::scale(shares[c], q)));
+                self.loads.forces.push((n, crate::math::vec3::scale(shares[c], q)));
             }
         }
         Ok(self)

@@ -2,9 +2,9 @@
 
 use super::dofs::{Dof, ROT1, ROT2, UX, UZ};
 use super::Model;
-use crate::element::rotation::Triad;
+use crate::math::rotation::Triad;
+use crate::math::vec3::V3;
 use crate::parallel::{ranges, Workers, NODE_PIECE};
-use crate::vec3::V3;
 
 /// Current configuration: translations u (mm) and the rotated triads of every node.
 #[derive(Clone, Debug, PartialEq)]
@@ -121,7 +121,7 @@ impl State {
 
     /// Current position of a node, mm.
     pub fn position(&self, model: &Model, node: usize) -> V3 {
-        crate::vec3::add(model.mesh.nodes[node], self.displacement[node])
+        crate::math::vec3::add(model.mesh.nodes[node], self.displacement[node])
     }
 
     /// True when every entry is finite.

@@ -403,7 +403,7 @@ pub fn prescribed_reaction(model: &Model, state: &State, local: usize) -> f64 {
         if !e.nodes.iter().any(|&n| moved(n)) {
             continue;
         }
-        let kin = crate::element::ElementKinematics::gather(model, state, &e.nodes);
+        let kin = model.kinematics(state, &e.nodes);
         e.internal_force(&kin, &mut q);
         for (c, &n) in e.nodes.iter().enumerate() {
             if moved(n) {

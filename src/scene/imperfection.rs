@@ -6,8 +6,8 @@
 //!   A, a function of (x, y) for the seed (`random_field`): the same surface on every mesh.
 
 use super::SceneKind;
+use crate::math::vec3::V3;
 use crate::param::{checks, InId, Kind, ParamDef, Params, Scope, Value};
-use crate::vec3::V3;
 use rand_chacha::rand_core::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -61,7 +61,7 @@ pub static AMPLITUDE: ParamDef = ParamDef {
     applies: checks::every_scene,
     // The tension-field membrane stays flat: its cases keep the defaults (one case, not one
     // per seed).
-    relevant: |p| !crate::element::is_tension_field(p),
+    relevant: |p| !crate::scene::elements::is_tension_field(p),
     label: None,
 };
 
@@ -91,7 +91,7 @@ pub static MODE: ParamDef = ParamDef {
 };
 
 fn is_field(p: &Params) -> bool {
-    !crate::element::is_tension_field(p) && p.text(&KIND) == ImperfectionKind::Field.name()
+    !crate::scene::elements::is_tension_field(p) && p.text(&KIND) == ImperfectionKind::Field.name()
 }
 
 /// Nodal draw or smooth field.

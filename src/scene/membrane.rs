@@ -11,9 +11,9 @@
 //! artificial shock of moving one edge by δ in one step.
 
 use super::imperfection::{Imperfection, ImperfectionMode};
+use crate::element::section::{Material, ShellSection};
 use crate::model::dofs::{ROT1, ROT2, UX, UY, UZ};
 use crate::model::mesh::mapped_grid;
-use crate::model::section::{Material, ShellSection};
 use crate::model::state::State;
 use crate::model::{Model, ModelBuilder, ModelError};
 
@@ -118,8 +118,8 @@ impl Membrane {
             prestrain: p.f64(&super::PRESTRAIN),
             gravity: p.f64(&super::GRAVITY),
             imperfection: Imperfection::from_params(p),
-            formulation: crate::element::Formulation::from_params(p),
-            element: crate::element::ElementConstants::from_params(p),
+            formulation: crate::scene::elements::kind(p),
+            element: crate::scene::elements::constants(p),
             ..base
         })
     }
@@ -273,12 +273,12 @@ pub fn interpolate_grid(from: &State, (cx, cy): (usize, usize), to: &mut State, 
             ];
             let (mut u, mut d) = ([0.0; 3], [0.0; 3]);
             for (w, n) in corners {
-                u = crate::vec3::axpy(u, w, from.displacement[n]);
-                d = crate::vec3::axpy(d, w, from.triads[n].v3);
+                u = crate::math::vec3::axpy(u, w, from.displacement[n]);
+                d = crate::math::vec3::axpy(d, w, from.triads[n].v3);
             }
             let n = j * (fx + 1) + i;
             to.displacement[n] = u;
-            to.triads[n] = crate::element::rotation::Triad::from_director(d);
+            to.triads[n] = crate::math::rotation::Triad::from_director(d);
         }
     }
 }
@@ -286,7 +286,7 @@ pub fn interpolate_grid(from: &State, (cx, cy): (usize, usize), to: &mut State, 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::element::rotation::Triad;
+    use crate::math::rotation::Triad;
 
     /// A state on an nx × ny grid of the unit square from a displacement field and a director
     /// field of the grid coordinates (x, y) ∈ [0, 1]².

@@ -13,13 +13,13 @@
 //!   without the shock of one moved row of nodes on any other mesh.
 
 use super::imperfection::{Imperfection, ImperfectionMode};
+use crate::element::section::{Material, ShellSection};
+use crate::math::vec3::V3;
 use crate::model::dofs::{UX, UY, UZ};
 use crate::model::gmsh::GmshMesh;
-use crate::model::section::{Material, ShellSection};
 use crate::model::state::State;
 use crate::model::{Model, ModelBuilder, ModelError};
 use crate::param::Params;
-use crate::vec3::V3;
 use std::path::PathBuf;
 
 /// The DOF names a `[[support]]` may list in `fix` (and `displace` for the translations).
@@ -173,9 +173,9 @@ impl MeshScene {
         };
         let mesh = crate::model::mesh::Mesh::new(nodes, self.mesh.quads.clone())?;
         let mut section = ShellSection::new(material, thickness)?;
-        section.element = crate::element::ElementConstants::from_params(p);
+        section.element = crate::scene::elements::constants(p);
         let mut b = ModelBuilder::new(mesh, section);
-        b.formulation(crate::element::Formulation::from_params(p));
+        b.formulation(crate::scene::elements::kind(p));
         for (node, h) in held.iter().enumerate() {
             for (k, slot) in h.iter().enumerate() {
                 match slot {

@@ -2,6 +2,7 @@
 //! and the user's own meshes (`mesh_file`, issue 12). This module owns the scene-level study
 //! parameters (mesh, geometry, material, load).
 
+pub mod elements;
 pub mod imperfection;
 pub mod membrane;
 pub mod mesh_file;
@@ -12,21 +13,9 @@ use crate::param::{checks, InId, Kind, ParamDef, Params, Scope, Value};
 use membrane::Membrane;
 use toggle::Toggle;
 
-/// The scenes a study can run.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum SceneKind {
-    /// Williams's toggle (load P in N).
-    Toggle,
-    /// The sheared Kapton sheet (δ in mm).
-    Shear,
-    /// The stretched Kapton sheet (δ in mm).
-    Tension,
-    /// A gmsh mesh with the study's supports and forces (`mesh_file`; load factor λ).
-    Mesh,
-}
+pub use crate::param::SceneKind;
 
-crate::param::spellings!(SceneKind { Toggle => "toggle", Shear => "shear", Tension => "tension", Mesh => "mesh" });
-
+// What each scene builds (the enum itself is named on the ground floor, `param`).
 impl SceneKind {
     /// The membrane of a built-in membrane scene with the paper's values (None for the toggle
     /// and a mesh file).
@@ -43,12 +32,6 @@ impl SceneKind {
         self.membrane().map(|m| (m.lx, m.ly))
     }
 
-    /// True for the membranes (a mesh file is taken to be one: thin, imperfect, Kapton unless
-    /// the study says otherwise).
-    pub fn is_membrane(self) -> bool {
-        self != SceneKind::Toggle
-    }
-
     /// The section, material and imperfection a scene starts from: the paper's Kapton sheet for
     /// the membranes and mesh files, the toggle's section for the toggle.
     fn sheet(self) -> Option<Membrane> {
@@ -56,14 +39,6 @@ impl SceneKind {
             SceneKind::Mesh => Some(Membrane::shear()),
             s => s.membrane(),
         }
-    }
-}
-
-impl std::str::FromStr for SceneKind {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        SceneKind::from_name(s)
-            .ok_or_else(|| format!("unknown scene '{s}' (expected one of: {})", SceneKind::NAMES.join(", ")))
     }
 }
 

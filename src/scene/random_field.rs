@@ -19,7 +19,7 @@
 //! the seed, never on the mesh; between grid points |f τ| can exceed it by a fraction of order
 //! (k h)²/8 ≈ 0.5 % for the field's typical |k| ≤ 3/ℓ.
 
-use crate::vec3::V3;
+use crate::math::vec3::V3;
 use rand_chacha::rand_core::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 

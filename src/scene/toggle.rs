@@ -5,9 +5,9 @@
 //! atan(19.6/328.57) = 3.4° per side; the averaged nodal director there is what the element sees.
 
 use super::SceneKind;
+use crate::element::section::{Material, ShellSection};
 use crate::model::dofs::UZ;
 use crate::model::mesh::mapped_grid;
-use crate::model::section::{Material, ShellSection};
 use crate::model::state::State;
 use crate::model::{Model, ModelBuilder, ModelError};
 use crate::param::{checks, InId, Kind, ParamDef, Params, Scope, Value};
@@ -81,7 +81,7 @@ impl Toggle {
     /// The paper's toggle with a case's mesh, section, material and imperfection.
     pub fn from_params(p: &Params) -> Toggle {
         let d = Toggle::default();
-        let material = crate::model::section::Material {
+        let material = crate::element::section::Material {
             youngs_modulus: p.f64(&super::YOUNGS_MODULUS),
             poisson_ratio: p.f64(&super::POISSON_RATIO),
             ..d.material
@@ -92,8 +92,8 @@ impl Toggle {
             nx: p.usize(&super::NX),
             ny: p.usize(&super::NY),
             antisymmetric_imperfection: p.f64(&ANTISYMMETRIC),
-            formulation: crate::element::Formulation::from_params(p),
-            element: crate::element::ElementConstants::from_params(p),
+            formulation: crate::scene::elements::kind(p),
+            element: crate::scene::elements::constants(p),
             ..d
         }
     }

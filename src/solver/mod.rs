@@ -14,6 +14,7 @@ pub mod executor;
 pub mod hybrid;
 pub mod linear;
 pub mod newton;
+pub mod params;
 pub mod problem;
 pub mod ptc;
 pub mod quasi_newton;

@@ -5,7 +5,7 @@
 
 use super::grid::{Axis, Grid};
 use super::StudyError;
-use crate::param::{self, checks, InId, Kind, ParamDef, Params, Scope, Value};
+use crate::param::{checks, InId, Kind, ParamDef, Params, Scope, Value};
 use crate::scene::mesh_file::{Force, MeshScene, Support, DOF_NAMES};
 use crate::scene::SceneKind;
 use std::path::{Path, PathBuf};
@@ -100,8 +100,18 @@ pub static SECTION: ParamDef = ParamDef {
     ..FIELDS
 };
 
+/// States along the solve for ParaView: the executor keeps them (`Executor::with_snapshots`,
+/// `SolverSettings::snapshot_stride`), the runner writes them.
+pub static VTU_STRIDE: ParamDef = ParamDef {
+    key: "vtu_stride",
+    kind: Kind::UInt,
+    doc: "with vtu = true: also write the state every n-th step (DR steps and Newton iterations) as vtu/<case_id>.steps.pvd; 0: none",
+    default: |_| Value::UInt(0),
+    ..FIELDS
+};
+
 /// The `[output]` parameters, in registry order.
-pub static OUTPUT_PARAMS: &[&ParamDef] = &[&FIELDS, &HISTORY, &SECTION_AT, &VTU, &SECTION];
+pub static OUTPUT_PARAMS: &[&ParamDef] = &[&FIELDS, &HISTORY, &SECTION_AT, &VTU, &SECTION, &VTU_STRIDE];
 
 /// What a study writes besides the summary.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -576,7 +586,7 @@ impl Study {
         }
         let (scene_name, scene_span) = text_of("scene")?;
         let scene: SceneKind = scene_name.parse().map_err(|m: String| c.err("scene", scene_span, m))?;
-        let registry = param::registry();
+        let registry = crate::study::registry::registry();
 
         // Every key of the file is either a registered parameter, `element_size` or a
         // top-level string; the values are kept per parameter with their spans.
@@ -666,7 +676,7 @@ impl Study {
 
         // The grid: one axis per case-scope parameter in registry order; parameters sharing
         // an axis name (the mesh) form one axis, a product of their lists or `element_size`.
-        let mut base = Params::defaults(scene);
+        let mut base = super::registry::defaults(scene);
         for (def, values, _) in given.iter().filter(|(d, _, _)| d.scope == Scope::Study) {
             base.set(def, values[0]);
         }
@@ -733,11 +743,8 @@ impl Study {
                 ));
             }
         }
-        if base.usize(&crate::solver::settings::VTU_STRIDE) > 0 && !base.bool(&VTU) {
-            let span = given
-                .iter()
-                .find(|(d, _, _)| std::ptr::eq(*d, &crate::solver::settings::VTU_STRIDE))
-                .map_or(0..0, |(_, _, s)| s.clone());
+        if base.usize(&VTU_STRIDE) > 0 && !base.bool(&VTU) {
+            let span = given.iter().find(|(d, _, _)| std::ptr::eq(*d, &VTU_STRIDE)).map_or(0..0, |(_, _, s)| s.clone());
             return Err(c.err("output.vtu_stride", span, "writes ParaView files: it needs [output] vtu = true"));
         }
         let mesh_file = if scene == SceneKind::Mesh { Some(std::sync::Arc::new(c.mesh_scene(doc)?)) } else { None };
@@ -774,7 +781,7 @@ impl Study {
                 t.insert(key.to_string(), value);
             }
         };
-        for def in param::registry().into_iter().filter(|d| (d.applies)(self.scene)) {
+        for def in crate::study::registry::registry().into_iter().filter(|d| (d.applies)(self.scene)) {
             let value = match def.scope {
                 // An empty sequence is the key left out (a written `[]` is refused).
                 Scope::Study if self.base.value(def) == Value::Levels(&[]) => continue,

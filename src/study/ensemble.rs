@@ -297,7 +297,7 @@ fn write_datasets(
             coordinate: true,
             values: rows.iter().map(|&r| CaseValue::Text(ids[r].clone().unwrap_or_default())).collect(),
         });
-        let registry = crate::param::registry();
+        let registry = crate::study::registry::registry();
         for (j, (name, _)) in cells[0].iter().enumerate() {
             let def = registry.iter().find(|d| d.column == Some(name.as_str()));
             let units = def.map_or("1", |d| if d.unit.is_empty() { "1" } else { d.unit });

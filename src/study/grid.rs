@@ -160,7 +160,10 @@ impl Grid {
                 continue;
             }
             crate::scene::settle_path(&mut params);
-            let solver = SolverSettings::from_params(&params);
+            let solver = SolverSettings {
+                snapshot_stride: params.usize(&super::config::VTU_STRIDE),
+                ..crate::solver::params::solver_settings(&params)
+            };
             let mut case =
                 Case { id: String::new(), index, scene: self.scene, params, solver, mesh_file: mesh_file.cloned() };
             let canonical: Vec<String> = case.parameters().iter().map(|(k, v)| format!("{k}={v}")).collect();

@@ -151,7 +151,8 @@ fn read_histories(path: &Path) -> Result<BTreeMap<String, History>, StudyError> 
 /// The columns that say how a case was solved rather than what was solved: the method and the
 /// labelled options (the line search). Cases equal but for these form one group.
 fn method_columns() -> Vec<&'static str> {
-    let labelled = crate::param::registry().into_iter().filter(|d| d.label.is_some()).filter_map(|d| d.column);
+    let labelled =
+        crate::study::registry::registry().into_iter().filter(|d| d.label.is_some()).filter_map(|d| d.column);
     std::iter::once("method").chain(labelled).collect()
 }
 
@@ -233,7 +234,7 @@ fn current_z(f: &Fields) -> Vec<f64> {
 /// itself: cases equal but for these are one sheet solved with either model.
 fn model_columns() -> Vec<&'static str> {
     use crate::scene::imperfection::{AMPLITUDE, MODE, SEED};
-    [&crate::element::KIND, &crate::element::SLACK_STIFFNESS, &AMPLITUDE, &SEED, &MODE]
+    [&crate::scene::elements::KIND, &crate::scene::elements::SLACK_STIFFNESS, &AMPLITUDE, &SEED, &MODE]
         .iter()
         .filter_map(|d| d.column)
         .chain(method_columns())
@@ -248,7 +249,7 @@ fn models_side_by_side(md: &mut String, done: &[&Case], rows: &BTreeMap<String, 
     for c in done {
         sheets.entry(group_key(c, &model_columns())).or_default().push(c);
     }
-    let is_tf = |c: &Case| crate::element::is_tension_field(&c.params);
+    let is_tf = |c: &Case| crate::scene::elements::is_tension_field(&c.params);
     let mixed: Vec<&Vec<&Case>> =
         sheets.values().filter(|m| m.iter().any(|c| is_tf(c)) && m.iter().any(|c| !is_tf(c))).collect();
     if mixed.is_empty() {
@@ -277,7 +278,7 @@ fn models_side_by_side(md: &mut String, done: &[&Case], rows: &BTreeMap<String, 
                 c.mesh().0,
                 c.mesh().1,
                 c.id,
-                crate::element::Formulation::from_params(&c.params).name(),
+                crate::scene::elements::kind(&c.params).name(),
                 c.method_label(),
                 r.outcome,
                 opt(r.wrinkled_fraction, 3),

@@ -2,8 +2,8 @@
 
 use super::reference::{Table, SZE_END_MOMENT, SZE_END_SHEAR};
 use super::{load_steps, tight_newton, Row, VerifyError};
+use crate::element::section::{Material, ShellSection};
 use crate::model::mesh::rectangle;
-use crate::model::section::{Material, ShellSection};
 use crate::model::state::State;
 use crate::model::{Model, ModelBuilder};
 use crate::solver::Newton;

@@ -13,10 +13,10 @@
 //! part is what membrane locking adds (none would be stored by an exact interpolation).
 
 use super::{Row, VerifyError};
+use crate::element::section::{Material, ShellSection};
 use crate::element::Formulation;
 use crate::model::dofs::{UX, UY, UZ};
 use crate::model::mesh::mapped_grid;
-use crate::model::section::{Material, ShellSection};
 use crate::model::state::State;
 use crate::model::{Model, ModelBuilder};
 use crate::solver::{Newton, NewtonSettings};

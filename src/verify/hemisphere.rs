@@ -3,8 +3,8 @@
 
 use super::reference::{Table, MACNEAL_HARDER, SZE_HEMISPHERE};
 use super::{load_steps, tight_newton, Row, VerifyError};
+use crate::element::section::{Material, ShellSection};
 use crate::model::mesh::{hemisphere_quarter_three_patch, spherical_cap_quarter, Mesh};
-use crate::model::section::{Material, ShellSection};
 use crate::model::state::State;
 use crate::model::{Model, ModelBuilder};
 use crate::solver::Newton;

@@ -6,9 +6,9 @@
 
 use super::reference::{Table, SZE_HINGED_ROOF};
 use super::VerifyError;
+use crate::element::section::{Material, ShellSection};
 use crate::model::dofs::{UX, UY, UZ};
 use crate::model::mesh::cylindrical_panel;
-use crate::model::section::{Material, ShellSection};
 use crate::model::state::State;
 use crate::model::{Model, ModelBuilder};
 

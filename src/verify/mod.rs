@@ -92,6 +92,9 @@ pub enum VerifyError {
     /// The benchmark's model is invalid (a bug in the benchmark definition).
     #[error(transparent)]
     Model(#[from] ModelError),
+    /// The benchmark's section is invalid.
+    #[error("invalid section: {0}")]
+    Section(#[from] crate::element::section::SectionError),
     /// The symbolic factorization failed.
     #[error(transparent)]
     Factor(#[from] FactorError),

@@ -4,9 +4,9 @@
 //! at F X, to round-off — here with a large (10 %) deformation, so the nonlinear path is tested.
 
 use super::{Row, VerifyError};
+use crate::element::section::{Material, ShellSection};
 use crate::model::dofs::{ROT1, ROT2, UX, UY, UZ};
 use crate::model::mesh::Mesh;
-use crate::model::section::{Material, ShellSection};
 use crate::model::state::State;
 use crate::model::ModelBuilder;
 use crate::solver::{Newton, NewtonSettings, Outcome};

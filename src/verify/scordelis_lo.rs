@@ -2,9 +2,9 @@
 
 use super::reference::{Table, MACNEAL_HARDER};
 use super::{tight_newton, Row, VerifyError};
+use crate::element::section::{Material, ShellSection};
 use crate::model::dofs::{UY, UZ};
 use crate::model::mesh::cylindrical_panel;
-use crate::model::section::{Material, ShellSection};
 use crate::model::state::State;
 use crate::model::ModelBuilder;
 use crate::solver::Newton;

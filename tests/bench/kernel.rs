@@ -9,10 +9,10 @@
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use std::hint::black_box;
 use wrinkle::assembly::Assembler;
+use wrinkle::element::section::{Material, ShellSection};
 use wrinkle::element::Formulation;
 use wrinkle::model::dofs::{DOFS_PER_NODE, UX};
 use wrinkle::model::mesh::rectangle;
-use wrinkle::model::section::{Material, ShellSection};
 use wrinkle::model::state::State;
 use wrinkle::model::{Model, ModelBuilder};
 use wrinkle::solver::SparseLdlt;

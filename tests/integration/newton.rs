@@ -27,8 +27,8 @@ fn distance(a: &State, b: &State) -> f64 {
         }
     }
     for (ta, tb) in a.triads.iter().zip(&b.triads) {
-        let c = wrinkle::vec3::cross(ta.v3, tb.v3);
-        d = d.max(wrinkle::vec3::norm(c));
+        let c = wrinkle::math::vec3::cross(ta.v3, tb.v3);
+        d = d.max(wrinkle::math::vec3::norm(c));
     }
     d
 }

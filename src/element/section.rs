@@ -1,6 +1,9 @@
 //! Shell section: St. Venant–Kirchhoff plane-stress material and thickness (design.md §2.1).
 
-use super::ModelError;
+/// A non-physical section or material, with what is wrong.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct SectionError(pub String);
 
 /// Linear-elastic isotropic material used in the St. Venant–Kirchhoff law (S = C : E).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -38,23 +41,20 @@ pub struct ShellSection {
 
 impl ShellSection {
     /// A homogeneous section with k = 5/6, validated.
-    pub fn new(material: Material, thickness: f64) -> Result<Self, ModelError> {
+    pub fn new(material: Material, thickness: f64) -> Result<Self, SectionError> {
         let e = material.youngs_modulus;
         let nu = material.poisson_ratio;
         if !(e.is_finite() && e > 0.0) {
-            return Err(ModelError::InvalidSection(format!("Young's modulus E = {e} MPa must be finite and > 0")));
+            return Err(SectionError(format!("Young's modulus E = {e} MPa must be finite and > 0")));
         }
         if !(nu.is_finite() && nu > -1.0 && nu < 0.5) {
-            return Err(ModelError::InvalidSection(format!("Poisson's ratio nu = {nu} must lie in (-1, 0.5)")));
+            return Err(SectionError(format!("Poisson's ratio nu = {nu} must lie in (-1, 0.5)")));
         }
         if !(thickness.is_finite() && thickness > 0.0) {
-            return Err(ModelError::InvalidSection(format!("thickness = {thickness} mm must be finite and > 0")));
+            return Err(SectionError(format!("thickness = {thickness} mm must be finite and > 0")));
         }
         if !(material.density.is_finite() && material.density >= 0.0) {
-            return Err(ModelError::InvalidSection(format!(
-                "density = {} t/mm^3 must be finite and >= 0",
-                material.density
-            )));
+            return Err(SectionError(format!("density = {} t/mm^3 must be finite and >= 0", material.density)));
         }
         Ok(ShellSection { material, thickness, shear_factor: 5.0 / 6.0, element: Default::default() })
     }

@@ -5,7 +5,7 @@
 //! exp(θ̂), θ = α v₁ + β v₂ (Rodrigues' formula). The two rotation DOFs of a node therefore
 //! always refer to the node's *current* v₁, v₂.
 
-use crate::vec3::{axpy, cross, dot, normalize, scale, M3, V3};
+use crate::math::vec3::{axpy, cross, dot, normalize, scale, M3, V3};
 
 /// Orthonormal nodal triad: v₁, v₂ span the tangent plane, v₃ is the director.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -59,7 +59,7 @@ impl Triad {
     /// Rotate the triad by a spatial rotation vector θ (rad), exactly.
     pub fn rotate_by(&mut self, theta: V3) {
         let r = rotation_matrix(theta);
-        self.orthonormalize(crate::vec3::mat_vec(&r, self.v1), crate::vec3::mat_vec(&r, self.v3));
+        self.orthonormalize(crate::math::vec3::mat_vec(&r, self.v1), crate::math::vec3::mat_vec(&r, self.v3));
     }
 }
 
@@ -142,7 +142,7 @@ fn mat_mul(a: &M3, b: &M3) -> M3 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::vec3::{mat_vec, norm, sub};
+    use crate::math::vec3::{mat_vec, norm, sub};
 
     #[test]
     fn the_series_for_small_rotations_is_exp_to_round_off() {

@@ -1,0 +1,112 @@
+//! Which element a scene's model is made of, and the `[element]` study parameters: the scene
+//! chooses the element (a study that names none gets the scene's measured choice,
+//! [`default_element`]), the kernels in `element` never learn which scene they serve.
+
+use crate::element::{ElementConstants, Formulation, DEFAULT_HOURGLASS_STIFFNESS, DEFAULT_SLACK_STIFFNESS};
+use crate::param::{checks, InId, Kind, ParamDef, Params, SceneKind, Scope, Value};
+
+/// The element a scene gets when its study names none, by measurement (README, "Which
+/// element the membranes need"): the sheared sheet, whose wrinkles cross the mesh lines at
+/// 45°, takes `mitc4_rm`, which does not lock there; the stretched sheet, whose wrinkles
+/// run along them (no locking: the corrugation test's 0° rows are the same for both),
+/// keeps `mitc4`, because the hybrid with `mitc4_rm` stops on the flat saddle at the
+/// paper's 2.5 mm mesh; the toggle keeps the paper's `mitc4`.
+pub fn default_element(scene: SceneKind) -> Formulation {
+    match scene {
+        // A user's sheet may have its crests across the mesh lines: the element without
+        // membrane locking under twist.
+        SceneKind::Shear | SceneKind::Mesh => Formulation::Mitc4Rm,
+        SceneKind::Tension | SceneKind::Toggle => Formulation::Mitc4,
+    }
+}
+
+/// `[element] kind`.
+pub static KIND: ParamDef = ParamDef {
+    table: "element",
+    key: "kind",
+    column: Some("element"),
+    kind: Kind::Choice(Formulation::NAMES),
+    unit: "",
+    doc: "element: mitc4 (the paper's shell), mitc4_notwist (experimental: the bilinear twist taken off the membrane strains), mitc4_rm (one-point membrane quadrature with assumed-strain hourglass stabilisation: no membrane locking under twist) or membrane_tf (tension-field membrane, in-plane, membranes only)",
+    // Ids of 0.2.0 (all MITC4) stay what they were; cases that take 0.5.0's default for the
+    // sheared sheet (mitc4_rm) carry it in their ids.
+    in_id: InId::Unless(Value::Text("mitc4")),
+    scope: Scope::Case,
+    axis: None,
+    range: false,
+    default: |scene| Value::Text(default_element(scene).name()),
+    check: |v, scene| match v {
+        Value::Text(name) if *name == Formulation::MembraneTf.name() && !scene.is_builtin_membrane() => Err("membrane_tf is an in-plane membrane: it applies to the built-in membrane scenes (shear, tension), not to the toggle or a mesh file".into()),
+        _ => Ok(()),
+    },
+    applies: checks::every_scene,
+    relevant: checks::always,
+    label: None,
+};
+
+/// The element of a case.
+pub fn kind(p: &Params) -> Formulation {
+    Formulation::from_name(p.text(&KIND)).unwrap_or_default()
+}
+
+/// The element constants of a case.
+pub fn constants(p: &Params) -> ElementConstants {
+    ElementConstants { slack_stiffness: p.f64(&SLACK_STIFFNESS), hourglass_stiffness: p.f64(&HOURGLASS_STIFFNESS) }
+}
+
+/// Whether a case uses the one-point membrane.
+pub fn is_reduced_membrane(p: &Params) -> bool {
+    kind(p) == Formulation::Mitc4Rm
+}
+
+/// Whether a case uses the tension-field membrane.
+pub fn is_tension_field(p: &Params) -> bool {
+    kind(p).is_tension_field()
+}
+
+/// `[element] slack_stiffness`: η of the tension-field law.
+pub static SLACK_STIFFNESS: ParamDef = ParamDef {
+    table: "element",
+    key: "slack_stiffness",
+    column: Some("slack_stiffness"),
+    kind: Kind::Float,
+    unit: "",
+    doc: "tension-field law: the stiffness left to slack and wrinkled directions, as a fraction eta of the elastic one (membrane_tf only)",
+    in_id: InId::IfNotDefault,
+    scope: Scope::Case,
+    axis: None,
+    range: false,
+    default: |_| Value::Float(DEFAULT_SLACK_STIFFNESS),
+    check: |v, _| match v {
+        Value::Float(x) if x.is_finite() && *x >= 0.0 && *x < 1.0 => Ok(()),
+        v => Err(format!("must be a finite fraction in [0, 1), got {}", v.canonical())),
+    },
+    applies: SceneKind::is_builtin_membrane,
+    relevant: is_tension_field,
+    label: None,
+};
+
+/// `[element] hourglass_stiffness`: ε_hg of `mitc4_rm`.
+pub static HOURGLASS_STIFFNESS: ParamDef = ParamDef {
+    table: "element",
+    key: "hourglass_stiffness",
+    column: Some("hourglass_stiffness"),
+    kind: Kind::Float,
+    unit: "",
+    doc: "mitc4_rm: stiffness of the membrane hourglass modes, as a fraction of the assumed-strain (in-plane bending) stiffness (mitc4_rm only)",
+    in_id: InId::IfNotDefault,
+    scope: Scope::Case,
+    axis: None,
+    range: false,
+    default: |_| Value::Float(DEFAULT_HOURGLASS_STIFFNESS),
+    check: |v, _| match v {
+        Value::Float(x) if x.is_finite() && *x > 0.0 && *x <= 1.0 => Ok(()),
+        v => Err(format!("must be a finite fraction in (0, 1], got {}", v.canonical())),
+    },
+    applies: checks::every_scene,
+    relevant: is_reduced_membrane,
+    label: None,
+};
+
+/// The element parameters, in registry order.
+pub static PARAMS: &[&ParamDef] = &[&KIND, &SLACK_STIFFNESS, &HOURGLASS_STIFFNESS];
