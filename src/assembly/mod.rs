@@ -9,7 +9,7 @@
 //! is formed in exactly the sequential order: Q, K and W are bit-identical for any thread
 //! count, and so is every solve built on them.
 
-use crate::element::mitc4::{Stiffness, ELEMENT_DOFS};
+use crate::element::{Kernel, Stiffness, ELEMENT_DOFS};
 use crate::math::vec3::dot;
 use crate::model::dofs::{DOFS_PER_NODE, ROT1, ROT2};
 use crate::model::state::State;
@@ -72,7 +72,7 @@ impl Assembler {
         let n = model.dofs.n_free();
         let mut cols: Vec<Vec<usize>> = vec![Vec::new(); n];
         for e in &model.elements {
-            let eq: [Option<usize>; ELEMENT_DOFS] = std::array::from_fn(|i| local_equation(model, &e.nodes, i));
+            let eq: [Option<usize>; ELEMENT_DOFS] = std::array::from_fn(|i| local_equation(model, &e.nodes(), i));
             for a in eq.iter().flatten() {
                 for b in eq.iter().flatten() {
                     if a <= b {
@@ -94,7 +94,7 @@ impl Assembler {
             .elements
             .iter()
             .map(|e| {
-                let eq: [Option<usize>; ELEMENT_DOFS] = std::array::from_fn(|i| local_equation(model, &e.nodes, i));
+                let eq: [Option<usize>; ELEMENT_DOFS] = std::array::from_fn(|i| local_equation(model, &e.nodes(), i));
                 let mut map = [NONE; ELEMENT_DOFS * ELEMENT_DOFS];
                 for i in 0..ELEMENT_DOFS {
                     for j in 0..ELEMENT_DOFS {
@@ -112,7 +112,7 @@ impl Assembler {
             .collect();
         let mut node_ptr = vec![0usize; model.mesh.n_nodes() + 1];
         for e in &model.elements {
-            for &n in &e.nodes {
+            for &n in &e.nodes() {
                 node_ptr[n + 1] += 1;
             }
         }
@@ -122,7 +122,7 @@ impl Assembler {
         let mut fill = node_ptr.clone();
         let mut node_elements = vec![0u32; node_ptr[model.mesh.n_nodes()]];
         for (i, e) in model.elements.iter().enumerate() {
-            for (c, &n) in e.nodes.iter().enumerate() {
+            for (c, &n) in e.nodes().iter().enumerate() {
                 node_elements[fill[n]] = (4 * i + c) as u32;
                 fill[n] += 1;
             }
@@ -186,9 +186,9 @@ impl Assembler {
         let mut qe = [0.0; ELEMENT_DOFS];
         let mut energy = 0.0;
         for e in &model.elements {
-            let kin = model.kinematics(state, &e.nodes);
+            let kin = model.kinematics(state, &e.nodes());
             energy += e.internal_force(&kin, &mut qe);
-            scatter_vector(&e.nodes, &qe, q_nodal);
+            scatter_vector(&e.nodes(), &qe, q_nodal);
         }
         energy
     }
@@ -217,9 +217,9 @@ impl Assembler {
         let mut ke = [[0.0; ELEMENT_DOFS]; ELEMENT_DOFS];
         let mut energy = 0.0;
         for (e, map) in model.elements.iter().zip(&self.scatter) {
-            let kin = model.kinematics(state, &e.nodes);
+            let kin = model.kinematics(state, &e.nodes());
             energy += e.tangent_of(&kin, &mut qe, &mut ke, kind);
-            scatter_vector(&e.nodes, &qe, q_nodal);
+            scatter_vector(&e.nodes(), &qe, q_nodal);
             for i in 0..ELEMENT_DOFS {
                 for j in 0..ELEMENT_DOFS {
                     let p = map[i * ELEMENT_DOFS + j];
@@ -252,7 +252,7 @@ impl Assembler {
         self.workers.each(&mut pieces, |(range, vals)| {
             let mut qe = [0.0; ELEMENT_DOFS];
             for (e, v) in elements[range.clone()].iter().zip(vals.chunks_mut(FORCE_STRIDE)) {
-                let kin = model.kinematics(state, &e.nodes);
+                let kin = model.kinematics(state, &e.nodes());
                 v[0] = e.internal_force(&kin, &mut qe);
                 v[1..].copy_from_slice(&qe);
             }
@@ -299,7 +299,7 @@ impl Assembler {
                 let mut qe = [0.0; ELEMENT_DOFS];
                 let mut ke = [[0.0; ELEMENT_DOFS]; ELEMENT_DOFS];
                 for (e, v) in els.iter().zip(vals.chunks_mut(TANGENT_STRIDE)) {
-                    let kin = model.kinematics(state, &e.nodes);
+                    let kin = model.kinematics(state, &e.nodes());
                     v[0] = e.tangent_of(&kin, &mut qe, &mut ke, kind);
                     v[1..=ELEMENT_DOFS].copy_from_slice(&qe);
                     for (i, row) in ke.iter().enumerate() {
@@ -311,7 +311,7 @@ impl Assembler {
                 let e = b * TANGENT_BATCH + i;
                 energy += v[0];
                 let qe: &[f64; ELEMENT_DOFS] = v[1..=ELEMENT_DOFS].try_into().expect("stride holds Q");
-                scatter_vector(&elements[e].nodes, qe, q_nodal);
+                scatter_vector(&elements[e].nodes(), qe, q_nodal);
                 for (ij, &p) in self.scatter[e].iter().enumerate() {
                     if p != NONE {
                         k_values[p as usize] += v[1 + ELEMENT_DOFS + ij];
@@ -419,7 +419,7 @@ mod tests {
         let kapton = crate::element::section::Material { youngs_modulus: 3530.0, poisson_ratio: 0.3, density: 1.13e-9 };
         let mut b =
             crate::model::ModelBuilder::new(mesh, crate::element::section::ShellSection::new(kapton, 0.025).unwrap());
-        b.formulation(crate::element::Formulation::Mitc4Rm);
+        b.element_kind(crate::element::ElementKind::Mitc4Rm);
         for n in 0..=64 {
             b.clamp(n).unwrap();
         }

@@ -1,27 +1,46 @@
-//! Element kernels: the MITC4 shell, the finite-rotation kinematics of its nodal triads, and
-//! the tension-field membrane law.
+//! Element kernels: one trait ([`Kernel`]), one file per element kind, dispatched by one enum
+//! ([`Element`]). Every kind is the MITC4 shell core (`shell`) with its own membrane:
+//!
+//! | kind (`[element] kind`) | file | membrane |
+//! |---|---|---|
+//! | `mitc4` | `mitc4.rs` | St. Venant–Kirchhoff at the 2×2 Gauss points (the paper's) |
+//! | `mitc4_notwist` | `mitc4_notwist.rs` | as `mitc4`, the bilinear twist taken off (experimental) |
+//! | `mitc4_rm` | `mitc4_rm.rs` | at the centre, with hourglass control (no locking under twist) |
+//! | `membrane_tf` | `membrane_tf.rs` | tension-field law, no bending or shear |
+//!
+//! Adding a kind: its file (a `shell::Membrane` and a constructor), an arm of [`ElementKind`]
+//! with its spelling, and an arm of [`Element`]. Kernels take `&self`, are `Sync`, and write
+//! into caller-owned buffers; they never learn which scene they serve.
 
+pub mod membrane_tf;
 pub mod mitc4;
+pub mod mitc4_notwist;
+pub mod mitc4_rm;
 pub mod section;
+pub mod shell;
 pub mod tension_field;
 
-use crate::math::vec3::V3;
+pub use shell::{nodal_area_shares, DirectorGradient, Stiffness, ELEMENT_DOFS};
 
-/// How the four-node shell interpolates its strains.
+use crate::math::vec3::V3;
+use section::ShellSection;
+use tension_field::TensionField;
+
+/// The element kinds, chosen by name.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
-pub enum Formulation {
+pub enum ElementKind {
     /// MITC4 (Dvorkin & Bathe 1984), the paper's element: transverse shear tied at A, B, C, D,
     /// membrane strains at the Gauss points. Locks under twist (design.md §2.1a).
     #[default]
     Mitc4,
-    /// MITC4 with the squared bilinear twist taken off the membrane strains (`mitc4::Twist`):
-    /// an experimental remedy, measured against the corrugation test (README).
+    /// MITC4 with the squared bilinear twist taken off the membrane strains
+    /// (`mitc4_notwist::Twist`): an experimental remedy, measured against the corrugation test.
     Mitc4NoTwist,
     /// MITC4 bending and transverse shear with the membrane strains taken at the centre alone
     /// (one-point quadrature) and stabilised against its hourglass modes by their assumed
-    /// linear strains (`mitc4::ReducedMembrane`): the twist of a bilinear surface does not
+    /// linear strains (`mitc4_rm::ReducedMembrane`): the twist of a bilinear surface does not
     /// enter the membrane energy, so the element can corrugate across its mesh lines without
-    /// stretching (design.md §2.1a; README, corrugation table).
+    /// stretching (design.md §2.1a).
     Mitc4Rm,
     /// The MITC4 membrane part alone with the tension-field law (`tension_field`): no bending,
     /// no transverse shear, no compression. The scenes hold it in its plane (u_z and the
@@ -29,31 +48,30 @@ pub enum Formulation {
     MembraneTf,
 }
 
-/// Default η of the tension-field law, `[element] slack_stiffness`.
-pub const DEFAULT_SLACK_STIFFNESS: f64 = 1e-3;
+crate::param::spellings!(ElementKind { Mitc4 => "mitc4", Mitc4NoTwist => "mitc4_notwist", Mitc4Rm => "mitc4_rm", MembraneTf => "membrane_tf" });
 
-crate::param::spellings!(Formulation { Mitc4 => "mitc4", Mitc4NoTwist => "mitc4_notwist", Mitc4Rm => "mitc4_rm", MembraneTf => "membrane_tf" });
-
-impl Formulation {
-    /// The shell formulations (bending and shear), which the shell benchmarks verify.
-    pub const SHELLS: [Formulation; 3] = [Formulation::Mitc4, Formulation::Mitc4NoTwist, Formulation::Mitc4Rm];
+impl ElementKind {
+    /// The shell kinds (bending and shear), which the shell benchmarks verify.
+    pub const SHELLS: [ElementKind; 3] = [ElementKind::Mitc4, ElementKind::Mitc4NoTwist, ElementKind::Mitc4Rm];
 
     /// The tension-field membrane: in-plane, translations only.
     pub fn is_tension_field(self) -> bool {
-        self == Formulation::MembraneTf
+        self == ElementKind::MembraneTf
     }
 }
+
+/// Default η of the tension-field law, `[element] slack_stiffness`.
+pub const DEFAULT_SLACK_STIFFNESS: f64 = 1e-3;
 
 /// Default ε_hg of `mitc4_rm`, `[element] hourglass_stiffness`.
 pub const DEFAULT_HOURGLASS_STIFFNESS: f64 = 0.01;
 
-/// The formulations' own constants: the `[element]` keys other than `kind`, each relevant to
-/// one formulation.
+/// The kinds' own constants: the `[element]` keys other than `kind`, each relevant to one kind.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ElementConstants {
     /// η of the tension-field law (`membrane_tf`; `tension_field`).
     pub slack_stiffness: f64,
-    /// ε_hg of the one-point membrane (`mitc4_rm`; `mitc4::ReducedMembrane`).
+    /// ε_hg of the one-point membrane (`mitc4_rm`; `mitc4_rm::ReducedMembrane`).
     pub hourglass_stiffness: f64,
 }
 
@@ -74,6 +92,160 @@ pub struct ElementKinematics {
     pub v1: [V3; 4],
     /// Current v₂ₖ (axis of β).
     pub v2: [V3; 4],
+}
+
+/// What every element kind computes. DOFs per node: u_x, u_y, u_z and the rotations α, β about
+/// the node's v₁, v₂ (20 per element, node-major); forces in N and N·mm, energies in N·mm.
+pub trait Kernel {
+    /// Global node indices.
+    fn nodes(&self) -> &[usize; 4];
+    /// Internal force Q = ∂W/∂(u, α, β) into `q`; returns the energy W.
+    fn internal_force(&self, kin: &ElementKinematics, q: &mut [f64; ELEMENT_DOFS]) -> f64;
+    /// Q and the consistent tangent K = ∂Q/∂(u, α, β) (full 20 × 20, symmetric); returns W.
+    fn tangent(
+        &self,
+        kin: &ElementKinematics,
+        q: &mut [f64; ELEMENT_DOFS],
+        k: &mut [[f64; ELEMENT_DOFS]; ELEMENT_DOFS],
+    ) -> f64;
+    /// Q and a tangent that bounds K from above in energy for DR's fictitious mass
+    /// (`Stiffness::ElasticBound`; K itself for the hyperelastic shells); returns W.
+    fn stiffness_bound(
+        &self,
+        kin: &ElementKinematics,
+        q: &mut [f64; ELEMENT_DOFS],
+        k: &mut [[f64; ELEMENT_DOFS]; ELEMENT_DOFS],
+    ) -> f64;
+    /// W and its gradient with respect to node positions and directors.
+    fn director_gradient(&self, x: &[V3; 4], d: &[V3; 4], out: &mut DirectorGradient) -> f64;
+    /// W split into its membrane, bending and transverse-shear parts, N·mm.
+    fn energy_parts(&self, x: &[V3; 4], d: &[V3; 4]) -> [f64; 3];
+    /// Membrane Green–Lagrange strains [E₁₁, E₂₂, 2E₁₂] at the 2×2 Gauss points, local
+    /// Cartesian frame (the stress output).
+    fn membrane_strains(&self, x: &[V3; 4]) -> [[f64; 3]; 4];
+    /// Reference area of each Gauss point's share, mm².
+    fn gauss_areas(&self) -> [f64; 4];
+    /// The tension-field law (`membrane_tf`), None for the shells.
+    fn tension_field(&self) -> Option<&TensionField>;
+}
+
+/// One element of a model, of any kind.
+#[derive(Clone, Debug)]
+pub enum Element {
+    /// `mitc4`.
+    Mitc4(mitc4::Mitc4),
+    /// `mitc4_notwist`.
+    Mitc4NoTwist(mitc4_notwist::Mitc4NoTwist),
+    /// `mitc4_rm`.
+    Mitc4Rm(mitc4_rm::Mitc4Rm),
+    /// `membrane_tf`.
+    MembraneTf(membrane_tf::MembraneTf),
+}
+
+/// Call a `Kernel` method on whichever kind the element is.
+macro_rules! dispatch {
+    ($self:ident, $e:ident => $call:expr) => {
+        match $self {
+            Element::Mitc4($e) => $call,
+            Element::Mitc4NoTwist($e) => $call,
+            Element::Mitc4Rm($e) => $call,
+            Element::MembraneTf($e) => $call,
+        }
+    };
+}
+
+impl Element {
+    /// Precompute an element of `kind` from its reference nodes (mm) and unit directors; the
+    /// section carries the kinds' constants.
+    pub fn new(
+        kind: ElementKind,
+        nodes: [usize; 4],
+        x: [V3; 4],
+        d: [V3; 4],
+        section: &ShellSection,
+    ) -> Result<Element, String> {
+        Ok(match kind {
+            ElementKind::Mitc4 => Element::Mitc4(mitc4::Mitc4::new(nodes, x, d, section)?),
+            ElementKind::Mitc4NoTwist => Element::Mitc4NoTwist(mitc4_notwist::Mitc4NoTwist::new(nodes, x, d, section)?),
+            ElementKind::Mitc4Rm => Element::Mitc4Rm(mitc4_rm::Mitc4Rm::new(nodes, x, d, section)?),
+            ElementKind::MembraneTf => Element::MembraneTf(membrane_tf::MembraneTf::new(nodes, x, d, section)?),
+        })
+    }
+
+    /// The element's kind.
+    pub fn kind(&self) -> ElementKind {
+        match self {
+            Element::Mitc4(_) => ElementKind::Mitc4,
+            Element::Mitc4NoTwist(_) => ElementKind::Mitc4NoTwist,
+            Element::Mitc4Rm(_) => ElementKind::Mitc4Rm,
+            Element::MembraneTf(_) => ElementKind::MembraneTf,
+        }
+    }
+
+    /// Global node indices.
+    #[inline(always)]
+    pub fn nodes(&self) -> [usize; 4] {
+        *dispatch!(self, e => e.nodes())
+    }
+
+    /// Q and a tangent of the requested kind; returns W.
+    #[inline(always)]
+    pub fn tangent_of(
+        &self,
+        kin: &ElementKinematics,
+        q: &mut [f64; ELEMENT_DOFS],
+        k: &mut [[f64; ELEMENT_DOFS]; ELEMENT_DOFS],
+        kind: Stiffness,
+    ) -> f64 {
+        match kind {
+            Stiffness::Consistent => self.tangent(kin, q, k),
+            Stiffness::ElasticBound => self.stiffness_bound(kin, q, k),
+        }
+    }
+}
+
+impl Kernel for Element {
+    #[inline(always)]
+    fn nodes(&self) -> &[usize; 4] {
+        dispatch!(self, e => e.nodes())
+    }
+    #[inline(always)]
+    fn internal_force(&self, kin: &ElementKinematics, q: &mut [f64; ELEMENT_DOFS]) -> f64 {
+        dispatch!(self, e => e.internal_force(kin, q))
+    }
+    #[inline(always)]
+    fn tangent(
+        &self,
+        kin: &ElementKinematics,
+        q: &mut [f64; ELEMENT_DOFS],
+        k: &mut [[f64; ELEMENT_DOFS]; ELEMENT_DOFS],
+    ) -> f64 {
+        dispatch!(self, e => e.tangent(kin, q, k))
+    }
+    #[inline(always)]
+    fn stiffness_bound(
+        &self,
+        kin: &ElementKinematics,
+        q: &mut [f64; ELEMENT_DOFS],
+        k: &mut [[f64; ELEMENT_DOFS]; ELEMENT_DOFS],
+    ) -> f64 {
+        dispatch!(self, e => e.stiffness_bound(kin, q, k))
+    }
+    fn director_gradient(&self, x: &[V3; 4], d: &[V3; 4], out: &mut DirectorGradient) -> f64 {
+        dispatch!(self, e => e.director_gradient(x, d, out))
+    }
+    fn energy_parts(&self, x: &[V3; 4], d: &[V3; 4]) -> [f64; 3] {
+        dispatch!(self, e => e.energy_parts(x, d))
+    }
+    fn membrane_strains(&self, x: &[V3; 4]) -> [[f64; 3]; 4] {
+        dispatch!(self, e => e.membrane_strains(x))
+    }
+    fn gauss_areas(&self) -> [f64; 4] {
+        dispatch!(self, e => e.gauss_areas())
+    }
+    fn tension_field(&self) -> Option<&TensionField> {
+        dispatch!(self, e => e.tension_field())
+    }
 }
 
 #[cfg(test)]

@@ -1,8 +1,8 @@
 //! Property tests of the MITC4 kernel against invariants and finite differences.
 
-use super::mitc4::{DirectorGradient, Mitc4, ELEMENT_DOFS};
+use super::ElementKind;
 use super::ElementKinematics;
-use super::Formulation;
+use super::{DirectorGradient, Element, Kernel, ELEMENT_DOFS};
 use crate::element::section::{Material, ShellSection};
 use crate::math::rotation::{left_jacobian, rotation_matrix, Triad};
 use crate::math::vec3::{add, axpy, cross, dot, mat_vec, normalize, scale, V3};
@@ -36,7 +36,7 @@ fn reference(rng: &mut Rng) -> ([V3; 4], [V3; 4]) {
 }
 
 struct Case {
-    elem: Mitc4,
+    elem: Element,
     x: [V3; 4],
     triads: [Triad; 4],
 }
@@ -78,10 +78,10 @@ impl Case {
 
 /// A strained state: random translations of 5 % of the element size and every nodal triad
 /// turned by a rotation of more than 90° about a random axis (plus a common rigid rotation).
-fn random_case(seed: u64, h: f64, f: Formulation) -> Case {
+fn random_case(seed: u64, h: f64, f: ElementKind) -> Case {
     let mut rng = Rng(seed);
     let (x0, d0) = reference(&mut rng);
-    let elem = Mitc4::new([0, 1, 2, 3], x0, d0, &section(h), f).unwrap();
+    let elem = Element::new(f, [0, 1, 2, 3], x0, d0, &section(h)).unwrap();
     let rigid = rotation_matrix([0.4, 1.9, -0.7]);
     let mut x = [[0.0; 3]; 4];
     let mut triads = [Triad::from_director([0.0, 0.0, 1.0]); 4];
@@ -112,7 +112,7 @@ fn rel_err_matrix(a: &[[f64; ELEMENT_DOFS]; ELEMENT_DOFS], b: &[[f64; ELEMENT_DO
 
 #[test]
 fn chart_gradient_is_central_difference_of_energy_in_the_same_chart() {
-    for f in Formulation::ALL {
+    for f in ElementKind::ALL {
         // The tangent tests difference `chart_gradient`, so it must itself be ∂W/∂Δ of the
         // exponential chart. Checked against W alone, at an increment away from Δ = 0, where the
         // chart's Jacobian J(θ) ≠ I matters (at Δ = 0 it would only compare the kernel's director
@@ -149,7 +149,7 @@ fn chart_gradient_is_central_difference_of_energy_in_the_same_chart() {
 
 #[test]
 fn internal_force_is_central_difference_of_energy() {
-    for f in Formulation::ALL {
+    for f in ElementKind::ALL {
         // Q = ∂W/∂Δ checked against W itself, not against another gradient.
         for seed in [1u64, 2, 3] {
             let case = random_case(seed, 0.3, f);
@@ -183,7 +183,7 @@ fn internal_force_is_central_difference_of_energy() {
 
 #[test]
 fn tangent_equals_central_difference_of_internal_force_with_rotations_over_90_degrees() {
-    for f in Formulation::ALL {
+    for f in ElementKind::ALL {
         let mut worst: f64 = 0.0;
         for seed in [11u64, 12, 13, 14, 15] {
             for h in [0.025, 0.5] {
@@ -216,7 +216,7 @@ fn tangent_equals_central_difference_of_internal_force_with_rotations_over_90_de
 
 #[test]
 fn tangent_is_the_symmetric_finite_difference_jacobian() {
-    for f in Formulation::ALL {
+    for f in ElementKind::ALL {
         let case = random_case(5, 0.1, f);
         let mut q = [0.0; ELEMENT_DOFS];
         let mut k = [[0.0; ELEMENT_DOFS]; ELEMENT_DOFS];
@@ -250,10 +250,10 @@ fn tangent_is_the_symmetric_finite_difference_jacobian() {
 
 #[test]
 fn rigid_translation_and_rotation_by_120_degrees_give_zero_energy_and_force() {
-    for f in Formulation::ALL {
+    for f in ElementKind::ALL {
         let mut rng = Rng(99);
         let (x0, d0) = reference(&mut rng);
-        let elem = Mitc4::new([0, 1, 2, 3], x0, d0, &section(0.2), f).unwrap();
+        let elem = Element::new(f, [0, 1, 2, 3], x0, d0, &section(0.2)).unwrap();
         let axis = normalize([1.0, 2.0, -0.5]);
         let r = rotation_matrix(scale(2.0 * std::f64::consts::PI / 3.0, axis));
         let c = [12.0, -7.0, 3.5];
@@ -283,10 +283,10 @@ fn rigid_translation_and_rotation_by_120_degrees_give_zero_energy_and_force() {
 
 #[test]
 fn membrane_strain_of_a_homogeneous_stretch_is_exact() {
-    for f in Formulation::ALL {
+    for f in ElementKind::ALL {
         // x = F X with F = diag(1.1, 0.95) plus shear: E = ½(FᵀF − I) at every Gauss point.
         let x0 = [[0.0, 0.0, 0.0], [3.0, 0.3, 0.0], [2.6, 2.2, 0.0], [0.2, 1.7, 0.0]];
-        let elem = Mitc4::new([0, 1, 2, 3], x0, [[0.0, 0.0, 1.0]; 4], &section(0.1), f).unwrap();
+        let elem = Element::new(f, [0, 1, 2, 3], x0, [[0.0, 0.0, 1.0]; 4], &section(0.1)).unwrap();
         let f = [[1.1, 0.2], [0.05, 0.95]];
         let x = x0.map(|p| [f[0][0] * p[0] + f[0][1] * p[1], f[1][0] * p[0] + f[1][1] * p[1], 0.0]);
         let e11 = 0.5 * (f[0][0] * f[0][0] + f[1][0] * f[1][0] - 1.0);
@@ -351,7 +351,7 @@ fn symmetric_eigenvalues(mut a: [[f64; ELEMENT_DOFS]; ELEMENT_DOFS]) -> Vec<f64>
 /// free (a warped one couples one of them to bending).
 #[test]
 fn reference_tangent_has_the_six_rigid_body_modes_and_no_other() {
-    let zero_modes = |f: Formulation, hourglass: f64, warped: bool| {
+    let zero_modes = |f: ElementKind, hourglass: f64, warped: bool| {
         let mut rng = Rng(5);
         let (mut x0, mut d0) = reference(&mut rng);
         if !warped {
@@ -360,7 +360,7 @@ fn reference_tangent_has_the_six_rigid_body_modes_and_no_other() {
         }
         let mut sec = section(0.2);
         sec.element.hourglass_stiffness = hourglass;
-        let elem = Mitc4::new([0, 1, 2, 3], x0, d0, &sec, f).unwrap();
+        let elem = Element::new(f, [0, 1, 2, 3], x0, d0, &sec).unwrap();
         let triads = d0.map(Triad::from_director);
         let kin =
             ElementKinematics { x: x0, d: triads.map(|t| t.v3), v1: triads.map(|t| t.v1), v2: triads.map(|t| t.v2) };
@@ -372,11 +372,11 @@ fn reference_tangent_has_the_six_rigid_body_modes_and_no_other() {
         assert!(ev[0] > -1e-10 * max, "{f:?}: negative eigenvalue {:e} of {max:e}", ev[0]);
         ev.iter().filter(|&&l| l.abs() < 1e-10 * max).count()
     };
-    for f in Formulation::SHELLS {
+    for f in ElementKind::SHELLS {
         for warped in [true, false] {
             assert_eq!(zero_modes(f, crate::element::DEFAULT_HOURGLASS_STIFFNESS, warped), 6, "{f:?}, warped {warped}");
         }
     }
-    assert_eq!(zero_modes(Formulation::Mitc4Rm, 0.0, false), 8);
-    assert_eq!(zero_modes(Formulation::Mitc4Rm, 0.0, true), 7);
+    assert_eq!(zero_modes(ElementKind::Mitc4Rm, 0.0, false), 8);
+    assert_eq!(zero_modes(ElementKind::Mitc4Rm, 0.0, true), 7);
 }

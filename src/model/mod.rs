@@ -7,8 +7,8 @@ pub mod mesh;
 
 pub mod state;
 
-use crate::element::mitc4::Mitc4;
 use crate::element::section::{SectionError, ShellSection};
+use crate::element::Element;
 use crate::element::ElementKinematics;
 use crate::math::rotation::Triad;
 use crate::math::vec3::{cross, dot, norm, V3};
@@ -56,7 +56,7 @@ pub struct Model {
     /// Load pattern at λ = 1.
     pub loads: Loads,
     /// Precomputed MITC4 element data, one per mesh element.
-    pub elements: Vec<Mitc4>,
+    pub elements: Vec<Element>,
 }
 
 impl Model {
@@ -85,7 +85,7 @@ pub struct ModelBuilder {
     kinds: Vec<[Dof; DOFS_PER_NODE]>,
     loads: Loads,
     triads: Vec<Triad>,
-    formulation: crate::element::Formulation,
+    element_kind: crate::element::ElementKind,
 }
 
 impl ModelBuilder {
@@ -99,13 +99,13 @@ impl ModelBuilder {
             kinds: vec![[Dof::Free(0); DOFS_PER_NODE]; n],
             loads: Loads::default(),
             triads,
-            formulation: Default::default(),
+            element_kind: Default::default(),
         }
     }
 
-    /// Choose the element formulation (MITC4 unless set).
-    pub fn formulation(&mut self, f: crate::element::Formulation) -> &mut Self {
-        self.formulation = f;
+    /// Choose the element kind (MITC4 unless set).
+    pub fn element_kind(&mut self, f: crate::element::ElementKind) -> &mut Self {
+        self.element_kind = f;
         self
     }
 
@@ -205,7 +205,7 @@ impl ModelBuilder {
     pub fn surface_load(&mut self, q: V3) -> Result<&mut Self, ModelError> {
         for conn in &self.mesh.elements {
             let x: [V3; 4] = conn.map(|n| self.mesh.nodes[n]);
-            let shares = crate::element::mitc4::nodal_area_shares(&x);
+            let shares = crate::element::nodal_area_shares(&x);
             for (c, &n) in conn.iter().enumerate() {
                 self.loads.forces.push((n, crate::math::vec3::scale(shares[c], q)));
             }
@@ -223,7 +223,7 @@ impl ModelBuilder {
             .map(|(e, conn)| {
                 let x = conn.map(|n| self.mesh.nodes[n]);
                 let d = conn.map(|n| self.mesh.directors[n]);
-                Mitc4::new(*conn, x, d, &self.section, self.formulation)
+                Element::new(self.element_kind, *conn, x, d, &self.section)
                     .map_err(|reason| ModelError::DegenerateElement { element: e, reason })
             })
             .collect::<Result<Vec<_>, _>>()?;

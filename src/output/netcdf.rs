@@ -79,7 +79,7 @@ pub fn write_fields(
     let col = |k: usize| -> Vec<f64> { model.mesh.nodes.iter().map(|x| x[k]).collect() };
     let disp = |k: usize| -> Vec<f64> { state.displacement.iter().map(|u| u[k]).collect() };
     let director: Vec<f64> = state.triads.iter().flat_map(|t| t.v3).collect();
-    let conn: Vec<i32> = model.elements.iter().flat_map(|e| e.nodes.map(|n| n as i32)).collect();
+    let conn: Vec<i32> = model.elements.iter().flat_map(|e| e.nodes().map(|n| n as i32)).collect();
     let (s1, s2): (Vec<f64>, Vec<f64>) = if stresses.len() == ne {
         stresses.iter().map(|s| (s.sigma_1, s.sigma_2)).unzip()
     } else {
@@ -209,7 +209,7 @@ impl Fields {
         Fields {
             x: model.mesh.nodes.clone(),
             u: state.displacement.clone(),
-            connectivity: model.elements.iter().map(|e| e.nodes).collect(),
+            connectivity: model.elements.iter().map(|e| e.nodes()).collect(),
             sigma_1: per(&|s| s.sigma_1),
             sigma_2: per(&|s| s.sigma_2),
             wrinkle_direction: per(&|s| s.direction_deg),

@@ -71,7 +71,7 @@ pub fn write_case(path: &Path, model: &Model, state: &State, stresses: &[Element
     s.push_str("      </CellData>\n      <Points>\n");
     array(&mut s, "Float64", "reference", 3, model.mesh.nodes.iter().flat_map(|x| *x).map(f));
     s.push_str("      </Points>\n      <Cells>\n");
-    array(&mut s, "Int64", "connectivity", 1, model.elements.iter().flat_map(|e| e.nodes).map(|n| n.to_string()));
+    array(&mut s, "Int64", "connectivity", 1, model.elements.iter().flat_map(|e| e.nodes()).map(|n| n.to_string()));
     array(&mut s, "Int64", "offsets", 1, (1..=ne).map(|i| (4 * i).to_string()));
     array(&mut s, "UInt8", "types", 1, (0..ne).map(|_| VTK_QUAD.to_string()));
     s.push_str("      </Cells>\n    </Piece>\n  </UnstructuredGrid>\n</VTKFile>\n");

@@ -43,7 +43,7 @@ fn centroids(model: &Model) -> Vec<[f64; 2]> {
     model
         .elements
         .iter()
-        .map(|e| [0, 1].map(|i| 0.25 * e.nodes.iter().map(|&n| model.mesh.nodes[n][i]).sum::<f64>()))
+        .map(|e| [0, 1].map(|i| 0.25 * e.nodes().iter().map(|&n| model.mesh.nodes[n][i]).sum::<f64>()))
         .collect()
 }
 

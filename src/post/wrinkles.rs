@@ -15,6 +15,7 @@
 //!   (the central half of the line), `dominant_wavelength` (the spectrum) and `crest_angle`
 //!   (the structure tensor of w).
 
+use crate::element::Kernel;
 use crate::model::state::State;
 use crate::model::Model;
 
@@ -52,7 +53,7 @@ pub fn element_stresses(model: &Model, state: &State) -> Vec<ElementStress> {
         .elements
         .iter()
         .map(|e| {
-            let x = e.nodes.map(|n| state.position(model, n));
+            let x = e.nodes().map(|n| state.position(model, n));
             let areas = e.gauss_areas();
             let area: f64 = areas.iter().sum();
             let law = e.tension_field();
@@ -77,7 +78,7 @@ pub fn element_stresses(model: &Model, state: &State) -> Vec<ElementStress> {
                 None => MembraneState::Slack,
             };
             // The local frame's first axis, e₁ ∥ ∂X/∂r at the centre (x for the built-in sheets).
-            let reference = e.nodes.map(|n| model.mesh.nodes[n]);
+            let reference = e.nodes().map(|n| model.mesh.nodes[n]);
             let a1 = [0, 1].map(|i| 0.5 * (reference[1][i] + reference[2][i] - reference[0][i] - reference[3][i]));
             let phi = a1[1].atan2(a1[0]);
             let (c2, s2phi) = ((2.0 * phi).cos(), (2.0 * phi).sin());
@@ -148,7 +149,7 @@ pub fn line_profile(model: &Model, z: &[f64], a: [f64; 2], b: [f64; 2]) -> Vec<(
     let mut seen = std::collections::HashSet::new();
     for e in &model.elements {
         for c in 0..4 {
-            let (i, j) = (e.nodes[c], e.nodes[(c + 1) % 4]);
+            let (i, j) = (e.nodes()[c], e.nodes()[(c + 1) % 4]);
             if !seen.insert((i.min(j), i.max(j))) {
                 continue;
             }
@@ -341,13 +342,13 @@ pub fn dominant_wavelength(profile: &[(f64, f64)]) -> Option<f64> {
 pub fn crest_angle(model: &Model, state: &State, inside: impl Fn([f64; 2]) -> bool) -> Option<f64> {
     let (mut jxx, mut jyy, mut jxy) = (0.0, 0.0, 0.0);
     for e in &model.elements {
-        let x0 = e.nodes.map(|n| model.mesh.nodes[n]);
+        let x0 = e.nodes().map(|n| model.mesh.nodes[n]);
         let c =
             [0.25 * (x0[0][0] + x0[1][0] + x0[2][0] + x0[3][0]), 0.25 * (x0[0][1] + x0[1][1] + x0[2][1] + x0[3][1])];
         if !inside(c) {
             continue;
         }
-        let z = e.nodes.map(|n| state.position(model, n)[2]);
+        let z = e.nodes().map(|n| state.position(model, n)[2]);
         // Bilinear map at the centre: ∂(x, y, z)/∂(r, s) with Nₖ,r = ±¼·2, Nₖ,s likewise.
         let (rs, ss) = ([-1.0, 1.0, 1.0, -1.0], [-1.0, -1.0, 1.0, 1.0]);
         let d = |v: &dyn Fn(usize) -> f64, t: &[f64; 4]| 0.25 * (0..4).map(|k| t[k] * v(k)).sum::<f64>();
@@ -381,8 +382,8 @@ pub fn crest_angle(model: &Model, state: &State, inside: impl Fn([f64; 2]) -> bo
 pub fn energy_parts(model: &Model, state: &State) -> [f64; 3] {
     let mut parts = [0.0; 3];
     for e in &model.elements {
-        let x = e.nodes.map(|n| state.position(model, n));
-        let d = e.nodes.map(|n| state.triads[n].v3);
+        let x = e.nodes().map(|n| state.position(model, n));
+        let d = e.nodes().map(|n| state.triads[n].v3);
         let p = e.energy_parts(&x, &d);
         for i in 0..3 {
             parts[i] += p[i];
@@ -397,15 +398,15 @@ pub fn energy_parts(model: &Model, state: &State) -> [f64; 3] {
 pub fn prescribed_reaction(model: &Model, state: &State, local: usize) -> f64 {
     use crate::model::dofs::{Dof, DOFS_PER_NODE};
     let moved = |n: usize| matches!(model.dofs.dof(n, local), Dof::Prescribed(_));
-    let mut q = [0.0; crate::element::mitc4::ELEMENT_DOFS];
+    let mut q = [0.0; crate::element::ELEMENT_DOFS];
     let mut reaction = 0.0;
     for e in &model.elements {
-        if !e.nodes.iter().any(|&n| moved(n)) {
+        if !e.nodes().iter().any(|&n| moved(n)) {
             continue;
         }
-        let kin = model.kinematics(state, &e.nodes);
+        let kin = model.kinematics(state, &e.nodes());
         e.internal_force(&kin, &mut q);
-        for (c, &n) in e.nodes.iter().enumerate() {
+        for (c, &n) in e.nodes().iter().enumerate() {
             if moved(n) {
                 reaction += q[c * DOFS_PER_NODE + local];
             }

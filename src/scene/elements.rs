@@ -2,7 +2,7 @@
 //! chooses the element (a study that names none gets the scene's measured choice,
 //! [`default_element`]), the kernels in `element` never learn which scene they serve.
 
-use crate::element::{ElementConstants, Formulation, DEFAULT_HOURGLASS_STIFFNESS, DEFAULT_SLACK_STIFFNESS};
+use crate::element::{ElementConstants, ElementKind, DEFAULT_HOURGLASS_STIFFNESS, DEFAULT_SLACK_STIFFNESS};
 use crate::param::{checks, InId, Kind, ParamDef, Params, SceneKind, Scope, Value};
 
 /// The element a scene gets when its study names none, by measurement (README, "Which
@@ -11,12 +11,12 @@ use crate::param::{checks, InId, Kind, ParamDef, Params, SceneKind, Scope, Value
 /// run along them (no locking: the corrugation test's 0° rows are the same for both),
 /// keeps `mitc4`, because the hybrid with `mitc4_rm` stops on the flat saddle at the
 /// paper's 2.5 mm mesh; the toggle keeps the paper's `mitc4`.
-pub fn default_element(scene: SceneKind) -> Formulation {
+pub fn default_element(scene: SceneKind) -> ElementKind {
     match scene {
         // A user's sheet may have its crests across the mesh lines: the element without
         // membrane locking under twist.
-        SceneKind::Shear | SceneKind::Mesh => Formulation::Mitc4Rm,
-        SceneKind::Tension | SceneKind::Toggle => Formulation::Mitc4,
+        SceneKind::Shear | SceneKind::Mesh => ElementKind::Mitc4Rm,
+        SceneKind::Tension | SceneKind::Toggle => ElementKind::Mitc4,
     }
 }
 
@@ -25,7 +25,7 @@ pub static KIND: ParamDef = ParamDef {
     table: "element",
     key: "kind",
     column: Some("element"),
-    kind: Kind::Choice(Formulation::NAMES),
+    kind: Kind::Choice(ElementKind::NAMES),
     unit: "",
     doc: "element: mitc4 (the paper's shell), mitc4_notwist (experimental: the bilinear twist taken off the membrane strains), mitc4_rm (one-point membrane quadrature with assumed-strain hourglass stabilisation: no membrane locking under twist) or membrane_tf (tension-field membrane, in-plane, membranes only)",
     // Ids of 0.2.0 (all MITC4) stay what they were; cases that take 0.5.0's default for the
@@ -36,7 +36,7 @@ pub static KIND: ParamDef = ParamDef {
     range: false,
     default: |scene| Value::Text(default_element(scene).name()),
     check: |v, scene| match v {
-        Value::Text(name) if *name == Formulation::MembraneTf.name() && !scene.is_builtin_membrane() => Err("membrane_tf is an in-plane membrane: it applies to the built-in membrane scenes (shear, tension), not to the toggle or a mesh file".into()),
+        Value::Text(name) if *name == ElementKind::MembraneTf.name() && !scene.is_builtin_membrane() => Err("membrane_tf is an in-plane membrane: it applies to the built-in membrane scenes (shear, tension), not to the toggle or a mesh file".into()),
         _ => Ok(()),
     },
     applies: checks::every_scene,
@@ -45,8 +45,8 @@ pub static KIND: ParamDef = ParamDef {
 };
 
 /// The element of a case.
-pub fn kind(p: &Params) -> Formulation {
-    Formulation::from_name(p.text(&KIND)).unwrap_or_default()
+pub fn kind(p: &Params) -> ElementKind {
+    ElementKind::from_name(p.text(&KIND)).unwrap_or_default()
 }
 
 /// The element constants of a case.
@@ -56,7 +56,7 @@ pub fn constants(p: &Params) -> ElementConstants {
 
 /// Whether a case uses the one-point membrane.
 pub fn is_reduced_membrane(p: &Params) -> bool {
-    kind(p) == Formulation::Mitc4Rm
+    kind(p) == ElementKind::Mitc4Rm
 }
 
 /// Whether a case uses the tension-field membrane.

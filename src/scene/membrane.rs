@@ -52,9 +52,9 @@ pub struct Membrane {
     pub gravity: f64,
     /// Pseudo-bifurcation imperfection.
     pub imperfection: Imperfection,
-    /// Element formulation.
-    pub formulation: crate::element::Formulation,
-    /// The formulation's constants.
+    /// Element element_kind.
+    pub element_kind: crate::element::ElementKind,
+    /// The element_kind's constants.
     pub element: crate::element::ElementConstants,
 }
 
@@ -76,7 +76,7 @@ impl Membrane {
             prestrain: 0.0,
             gravity: 0.0,
             imperfection: Imperfection::default(),
-            formulation: Default::default(),
+            element_kind: Default::default(),
             element: Default::default(),
         }
     }
@@ -95,7 +95,7 @@ impl Membrane {
             prestrain: 0.0,
             gravity: 0.0,
             imperfection: Imperfection::default(),
-            formulation: Default::default(),
+            element_kind: Default::default(),
             element: Default::default(),
         }
     }
@@ -118,7 +118,7 @@ impl Membrane {
             prestrain: p.f64(&super::PRESTRAIN),
             gravity: p.f64(&super::GRAVITY),
             imperfection: Imperfection::from_params(p),
-            formulation: crate::scene::elements::kind(p),
+            element_kind: crate::scene::elements::kind(p),
             element: crate::scene::elements::constants(p),
             ..base
         })
@@ -181,7 +181,7 @@ impl Membrane {
             Loading::Tension => (x[0] - lx).abs() < 1e-9 * lx,
         };
         // The tension-field membrane is an in-plane model: flat, u_z and rotations held.
-        let in_plane = self.formulation.is_tension_field();
+        let in_plane = self.element_kind.is_tension_field();
         let free: Vec<bool> = flat.nodes.iter().map(|&x| !on_fixed(x) && !on_moved(x)).collect();
         let offsets = if in_plane {
             vec![0.0; free.len()]
@@ -198,7 +198,7 @@ impl Membrane {
         let mut section = ShellSection::new(self.material, self.thickness)?;
         section.element = self.element;
         let mut b = ModelBuilder::new(mesh, section);
-        b.formulation(self.formulation);
+        b.element_kind(self.element_kind);
         for n in 0..b.mesh().n_nodes() {
             let x = b.mesh().nodes[n];
             if in_plane {

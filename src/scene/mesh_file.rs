@@ -175,7 +175,7 @@ impl MeshScene {
         let mut section = ShellSection::new(material, thickness)?;
         section.element = crate::scene::elements::constants(p);
         let mut b = ModelBuilder::new(mesh, section);
-        b.formulation(crate::scene::elements::kind(p));
+        b.element_kind(crate::scene::elements::kind(p));
         for (node, h) in held.iter().enumerate() {
             for (k, slot) in h.iter().enumerate() {
                 match slot {

@@ -31,9 +31,9 @@ pub struct Toggle {
     pub ny: usize,
     /// Amplitude (mm) of an antisymmetric imperfection z += A sin(π x / half_span); 0 = perfect.
     pub antisymmetric_imperfection: f64,
-    /// Shell formulation.
-    pub formulation: crate::element::Formulation,
-    /// The formulation's constants.
+    /// Shell element_kind.
+    pub element_kind: crate::element::ElementKind,
+    /// The element_kind's constants.
     pub element: crate::element::ElementConstants,
 }
 
@@ -48,7 +48,7 @@ impl Default for Toggle {
             nx: 10,
             ny: 1,
             antisymmetric_imperfection: 0.0,
-            formulation: Default::default(),
+            element_kind: Default::default(),
             element: Default::default(),
         }
     }
@@ -92,7 +92,7 @@ impl Toggle {
             nx: p.usize(&super::NX),
             ny: p.usize(&super::NY),
             antisymmetric_imperfection: p.f64(&ANTISYMMETRIC),
-            formulation: crate::scene::elements::kind(p),
+            element_kind: crate::scene::elements::kind(p),
             element: crate::scene::elements::constants(p),
             ..d
         }
@@ -130,7 +130,7 @@ impl Toggle {
         let mut section = ShellSection::new(self.material, self.thickness)?;
         section.element = self.element;
         let mut b = ModelBuilder::new(mesh, section);
-        b.formulation(self.formulation);
+        b.element_kind(self.element_kind);
         for n in b.mesh().nodes_where(|x| (x[0].abs() - l).abs() < 1e-9 * l) {
             b.clamp(n)?;
         }

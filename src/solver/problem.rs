@@ -26,7 +26,7 @@ pub trait Problem {
     /// Q and the tangent K = ∂Q/∂u (values in pattern order); returns W.
     fn tangent(&self, state: &State, q: &mut [f64], k: &mut [f64]) -> f64;
     /// Q and a stiffness that bounds K from above for every nearby state (DR's fictitious
-    /// mass; `mitc4::Stiffness::ElasticBound`); K itself where that holds already.
+    /// mass; `element::Stiffness::ElasticBound`); K itself where that holds already.
     fn stiffness_bound(&self, state: &State, q: &mut [f64], k: &mut [f64]) -> f64 {
         self.tangent(state, q, k)
     }
@@ -63,7 +63,7 @@ impl Problem for Shell<'_> {
         self.assembler.tangent(self.model, state, q, k)
     }
     fn stiffness_bound(&self, state: &State, q: &mut [f64], k: &mut [f64]) -> f64 {
-        self.assembler.tangent_of(self.model, state, q, k, crate::element::mitc4::Stiffness::ElasticBound)
+        self.assembler.tangent_of(self.model, state, q, k, crate::element::Stiffness::ElasticBound)
     }
 }
 

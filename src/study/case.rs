@@ -491,7 +491,7 @@ fn in_plane_metrics(
     row.wrinkle_angle_deg = Some(c.direction_deg);
     row.wrinkle_tension_N_per_mm = Some(c.tension);
     row.central_shear_N_per_mm = Some(c.stress[2] * t);
-    if model.elements.first().and_then(|e| e.tension_field()).is_none() {
+    if model.elements.first().and_then(|e| crate::element::Kernel::tension_field(e)).is_none() {
         return;
     }
     let length = tension_lines::tension_line_length(stresses, nx, ny, lx, ly, point);

@@ -16,12 +16,12 @@ pub fn strip(
     nx: usize,
     force: [f64; 3],
     moment: [f64; 3],
-    formulation: crate::element::Formulation,
+    formulation: crate::element::ElementKind,
 ) -> Result<(Model, [usize; 2]), VerifyError> {
     let mesh = rectangle(l, 1.0, nx, 1)?;
     let section = ShellSection::new(Material { youngs_modulus: 1.2e6, poisson_ratio: 0.0, density: 0.0 }, 0.1)?;
     let mut b = ModelBuilder::new(mesh, section);
-    b.formulation(formulation);
+    b.element_kind(formulation);
     for n in b.mesh().nodes_where(|x| x[0].abs() < 1e-12) {
         b.clamp(n)?;
     }
@@ -64,7 +64,7 @@ fn walk(
 }
 
 /// §3.1: L = 10, P_max = 4 (PL²/EI = 4); tip −u and w against the reference table, 2 %.
-pub fn end_shear(formulation: crate::element::Formulation) -> Result<Vec<Row>, VerifyError> {
+pub fn end_shear(formulation: crate::element::ElementKind) -> Result<Vec<Row>, VerifyError> {
     let t = Table::parse(SZE_END_SHEAR);
     let (model, tip) = strip(10.0, 16, [0.0, 0.0, 4.0], [0.0; 3], formulation)?;
     let fractions: Vec<f64> = (0..t.rows.len()).filter_map(|r| t.value(r, "load_fraction")).collect();
@@ -109,7 +109,7 @@ fn roll_up_strip() -> (f64, f64, f64) {
 
 /// How far the tip of the rolled-up strip (M = M_max) misses the closed circle on `nx`
 /// elements, as a fraction of L: |L − (−u_tip)| / L (the exact −u is L there).
-pub fn roll_up_closing_error(nx: usize, formulation: crate::element::Formulation) -> Result<f64, VerifyError> {
+pub fn roll_up_closing_error(nx: usize, formulation: crate::element::ElementKind) -> Result<f64, VerifyError> {
     let (l, _, m_max) = roll_up_strip();
     let (model, tip) = strip(l, nx, [0.0; 3], [0.0, -m_max, 0.0], formulation)?;
     let got = walk(&model, &tip, &[1.0], 8)?;
@@ -119,7 +119,7 @@ pub fn roll_up_closing_error(nx: usize, formulation: crate::element::Formulation
 
 /// §3.2: L = 12, M_max = 2πEI/L closes the strip into a circle; tip −u and w against the exact
 /// elastica −u = L − ρ sin(L/ρ), w = ρ(1 − cos(L/ρ)), ρ = EI/M; error / L ≤ 0.5 %, 48 × 1.
-pub fn roll_up(formulation: crate::element::Formulation) -> Result<Vec<Row>, VerifyError> {
+pub fn roll_up(formulation: crate::element::ElementKind) -> Result<Vec<Row>, VerifyError> {
     let t = Table::parse(SZE_END_MOMENT);
     let (l, ei, m_max) = roll_up_strip();
     // A moment about −y bends the strip upward (+z).

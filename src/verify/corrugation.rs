@@ -14,7 +14,7 @@
 
 use super::{Row, VerifyError};
 use crate::element::section::{Material, ShellSection};
-use crate::element::Formulation;
+use crate::element::ElementKind;
 use crate::model::dofs::{UX, UY, UZ};
 use crate::model::mesh::mapped_grid;
 use crate::model::state::State;
@@ -38,7 +38,7 @@ pub struct Corrugation {
     /// Angle of the corrugation to the mesh lines, degrees.
     pub angle_deg: f64,
     /// The formulation.
-    pub formulation: Formulation,
+    pub formulation: ElementKind,
     /// W / W_b: total energy over the exact bending energy.
     pub total: f64,
     /// Membrane, bending and shear parts, each over W_b.
@@ -86,11 +86,11 @@ fn exact_bending_energy(angle: f64) -> f64 {
 }
 
 /// The sheet on `n` × `n` elements with w prescribed on the exact surface.
-fn model(n: usize, angle: f64, formulation: Formulation) -> Result<Model, VerifyError> {
+fn model(n: usize, angle: f64, formulation: ElementKind) -> Result<Model, VerifyError> {
     let mesh = mapped_grid(n, n, |a, b| [(a - 0.5) * SIDE, (b - 0.5) * SIDE, 0.0])?;
     let section_ = ShellSection::new(KAPTON, THICKNESS)?;
     let mut b = ModelBuilder::new(mesh, section_);
-    b.formulation(formulation);
+    b.element_kind(formulation);
     let (c, s) = (angle.cos(), angle.sin());
     for node in 0..b.mesh().n_nodes() {
         let x = b.mesh().nodes[node];
@@ -105,7 +105,7 @@ fn model(n: usize, angle: f64, formulation: Formulation) -> Result<Model, Verify
 }
 
 /// Evaluate the test on `n` × `n` elements (λ/h = 14 n / 56).
-pub fn evaluate(n: usize, angle_deg: f64, formulation: Formulation) -> Result<Corrugation, VerifyError> {
+pub fn evaluate(n: usize, angle_deg: f64, formulation: ElementKind) -> Result<Corrugation, VerifyError> {
     let angle = angle_deg.to_radians();
     let model = model(n, angle, formulation)?;
     let mut state = State::reference(&model);
@@ -131,10 +131,10 @@ pub fn evaluate(n: usize, angle_deg: f64, formulation: Formulation) -> Result<Co
 /// membrane part below 1 % of W_b. The 45° rows of the two formulations with 2×2 membrane
 /// quadrature, `mitc4` and `mitc4_notwist`, are known defects (membrane locking); `mitc4_rm`
 /// meets them (README, corrugation table).
-pub fn rows(formulation: Formulation) -> Result<Vec<Row>, VerifyError> {
+pub fn rows(formulation: ElementKind) -> Result<Vec<Row>, VerifyError> {
     let name = format!("corrugation under twist ({})", formulation.name());
     let locking = "membrane locking under twist, issue 9";
-    let locks = matches!(formulation, Formulation::Mitc4 | Formulation::Mitc4NoTwist);
+    let locks = matches!(formulation, ElementKind::Mitc4 | ElementKind::Mitc4NoTwist);
     let mark = |row: Row| if locks { row.known_defect(locking) } else { row };
     let mut rows = Vec::new();
     for (n, angle, tol) in [(28, 0.0, 0.08), (28, 45.0, 0.08), (14, 45.0, 0.5)] {

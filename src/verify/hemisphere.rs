@@ -20,13 +20,13 @@ pub fn quarter_model(
     mesh: Mesh,
     f: f64,
     z_node: usize,
-    formulation: crate::element::Formulation,
+    formulation: crate::element::ElementKind,
 ) -> Result<(Model, usize, usize), VerifyError> {
     let section = ShellSection::new(Material { youngs_modulus: 6.825e7, poisson_ratio: 0.3, density: 0.0 }, 0.04)?;
     let pulled = mesh.nearest_node([RADIUS, 0.0, 0.0]);
     let pushed = mesh.nearest_node([0.0, RADIUS, 0.0]);
     let mut b = ModelBuilder::new(mesh, section);
-    b.formulation(formulation);
+    b.element_kind(formulation);
     for n in b.mesh().nodes_where(|x| x[1].abs() < 1e-9) {
         b.symmetry(n, [0.0, 1.0, 0.0])?;
     }
@@ -47,7 +47,7 @@ pub const SZE_HEMISPHERE_N: usize = 32;
 
 /// §3.4: 18° hole, P_max = 400 (200 on the quarter model), 32 × 32; the displacements of the
 /// pulled point (outward) and the pushed point (inward) at four load levels, 2 %.
-pub fn sze_hemisphere(formulation: crate::element::Formulation) -> Result<Vec<Row>, VerifyError> {
+pub fn sze_hemisphere(formulation: crate::element::ElementKind) -> Result<Vec<Row>, VerifyError> {
     let t = Table::parse(SZE_HEMISPHERE);
     let mesh = spherical_cap_quarter(RADIUS, 18f64.to_radians(), SZE_HEMISPHERE_N, SZE_HEMISPHERE_N)?;
     let top = mesh.nearest_node([RADIUS * 18f64.to_radians().sin(), 0.0, RADIUS * 18f64.to_radians().cos()]);
@@ -89,7 +89,7 @@ pub fn sze_hemisphere(formulation: crate::element::Formulation) -> Result<Vec<Ro
 
 /// Pinched hemisphere without a hole, linear: radial displacement under the unit quarter-model
 /// loads against 0.0924, 2 %; three mapped patches of `PATCH_N` × `PATCH_N` elements.
-pub fn pinched_hemisphere(formulation: crate::element::Formulation) -> Result<Vec<Row>, VerifyError> {
+pub fn pinched_hemisphere(formulation: crate::element::ElementKind) -> Result<Vec<Row>, VerifyError> {
     let t = Table::parse(MACNEAL_HARDER);
     let r = t.find("pinched_hemisphere").ok_or_else(|| VerifyError::Reference("pinched_hemisphere".into()))?;
     let reference = t.value(r, "reference").ok_or_else(|| VerifyError::Reference("reference".into()))?;

@@ -117,8 +117,8 @@ pub enum VerifyError {
 /// All benchmarks, in the order of the table; a benchmark that cannot be evaluated becomes a
 /// failing row carrying the reason.
 pub fn run_all() -> Vec<Row> {
-    use crate::element::Formulation;
-    type Bench = (&'static str, fn(Formulation) -> Result<Vec<Row>, VerifyError>);
+    use crate::element::ElementKind;
+    type Bench = (&'static str, fn(ElementKind) -> Result<Vec<Row>, VerifyError>);
     let all: [Bench; 7] = [
         ("roll-up (Sze 3.2)", cantilever::roll_up),
         ("end shear (Sze 3.1)", cantilever::end_shear),
@@ -136,10 +136,10 @@ pub fn run_all() -> Vec<Row> {
     ];
     let mut rows = Vec::new();
     // Every benchmark with every formulation it applies to; the rows name the formulation.
-    let plan = Formulation::SHELLS
+    let plan = ElementKind::SHELLS
         .iter()
         .flat_map(|&f| all.iter().map(move |b| (f, *b)))
-        .chain(membrane.iter().map(|b| (Formulation::MembraneTf, *b)));
+        .chain(membrane.iter().map(|b| (ElementKind::MembraneTf, *b)));
     for (f, (name, bench)) in plan {
         {
             match bench(f) {

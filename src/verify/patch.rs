@@ -12,7 +12,7 @@ use crate::model::ModelBuilder;
 use crate::solver::{Newton, NewtonSettings, Outcome};
 
 /// Run the patch test; rows for the worst strain and interior-displacement deviations.
-pub fn membrane_patch(formulation: crate::element::Formulation) -> Result<Vec<Row>, VerifyError> {
+pub fn membrane_patch(formulation: crate::element::ElementKind) -> Result<Vec<Row>, VerifyError> {
     // F − I: a 10 % stretch with shear (MacNeal–Harder's field scaled ×100): taut.
     patch(formulation, [[0.1, 0.05], [0.05, 0.1]], "membrane patch test (distorted)")
 }
@@ -21,11 +21,11 @@ pub fn membrane_patch(formulation: crate::element::Formulation) -> Result<Vec<Ro
 /// +0.051 and −0.049, so a tension-field membrane is wrinkled everywhere. A homogeneous strain
 /// gives a homogeneous stress whatever the law, which is in equilibrium: the patch must still
 /// reproduce it exactly.
-pub fn wrinkled_patch(formulation: crate::element::Formulation) -> Result<Vec<Row>, VerifyError> {
+pub fn wrinkled_patch(formulation: crate::element::ElementKind) -> Result<Vec<Row>, VerifyError> {
     patch(formulation, [[0.0, 0.05], [0.05, 0.0]], "wrinkled patch test (distorted, simple shear)")
 }
 
-fn patch(formulation: crate::element::Formulation, g: [[f64; 2]; 2], name: &str) -> Result<Vec<Row>, VerifyError> {
+fn patch(formulation: crate::element::ElementKind, g: [[f64; 2]; 2], name: &str) -> Result<Vec<Row>, VerifyError> {
     let nodes = vec![
         [0.0, 0.0, 0.0],
         [0.24, 0.0, 0.0],
@@ -40,7 +40,7 @@ fn patch(formulation: crate::element::Formulation, g: [[f64; 2]; 2], name: &str)
     let mesh = Mesh::new(nodes.clone(), elements)?;
     let section = ShellSection::new(Material { youngs_modulus: 1.0e6, poisson_ratio: 0.25, density: 0.0 }, 0.001)?;
     let mut builder = ModelBuilder::new(mesh, section);
-    builder.formulation(formulation);
+    builder.element_kind(formulation);
     let b = &mut builder;
     for n in 0..4 {
         let x = nodes[n];
@@ -71,10 +71,10 @@ fn patch(formulation: crate::element::Formulation, g: [[f64; 2]; 2], name: &str)
     let scale = exact.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let mut worst_strain = 0.0f64;
     for e in &model.elements {
-        let x = e.nodes.map(|n| state.position(&model, n));
+        let x = e.nodes().map(|n| state.position(&model, n));
         // The mesh is flat in x-y, so each element's local e₁ is along its ∂x/∂r; compare the
         // invariants (trace and determinant of the 2×2 tensor) with the exact ones.
-        for s in e.membrane_strains(&x) {
+        for s in crate::element::Kernel::membrane_strains(e, &x) {
             let tr = s[0] + s[1] - (exact[0] + exact[1]);
             let det = s[0] * s[1] - 0.25 * s[2] * s[2] - (exact[0] * exact[1] - 0.25 * exact[2] * exact[2]);
             worst_strain = worst_strain.max(tr.abs() / scale).max(det.abs() / (scale * scale));

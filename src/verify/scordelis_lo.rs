@@ -12,14 +12,14 @@ use crate::solver::Newton;
 /// Quarter model n × n: R = 25, L = 50, h = 0.25, E = 4.32e8, ν = 0, half angle 40°, self
 /// weight 90 per unit area; rigid diaphragm at x = 0 (u_y = u_z = 0), symmetry at x = L/2 and
 /// at the crown. Returns the downward displacement at the mid-side of the free edge.
-pub fn midside_deflection(n: usize, formulation: crate::element::Formulation) -> Result<f64, VerifyError> {
+pub fn midside_deflection(n: usize, formulation: crate::element::ElementKind) -> Result<f64, VerifyError> {
     let (r, l, phi) = (25.0, 50.0, 40f64.to_radians());
     let mesh = cylindrical_panel(r, l / 2.0, phi, n, n)?;
     let section = ShellSection::new(Material { youngs_modulus: 4.32e8, poisson_ratio: 0.0, density: 0.0 }, 0.25)?;
     let target = [l / 2.0, r * phi.sin(), r * phi.cos()];
     let point = mesh.nearest_node(target);
     let mut b = ModelBuilder::new(mesh, section);
-    b.formulation(formulation);
+    b.element_kind(formulation);
     for node in b.mesh().nodes_where(|x| x[0].abs() < 1e-9) {
         b.fix(node, &[UY, UZ])?;
     }
@@ -38,7 +38,7 @@ pub fn midside_deflection(n: usize, formulation: crate::element::Formulation) ->
 }
 
 /// The roof at 16 × 16 against 0.3024, 2 %.
-pub fn scordelis_lo(formulation: crate::element::Formulation) -> Result<Vec<Row>, VerifyError> {
+pub fn scordelis_lo(formulation: crate::element::ElementKind) -> Result<Vec<Row>, VerifyError> {
     let t = Table::parse(MACNEAL_HARDER);
     let r = t.find("scordelis_lo_roof").ok_or_else(|| VerifyError::Reference("scordelis_lo_roof".into()))?;
     let reference = t.value(r, "reference").ok_or_else(|| VerifyError::Reference("reference".into()))?;

@@ -5,15 +5,15 @@
 //! elements, solved by Newton; the centre as in `post::tension_lines`.
 
 use super::{Row, VerifyError};
-use crate::element::Formulation;
+use crate::element::ElementKind;
 use crate::post::tension_lines::centre;
 use crate::post::wrinkles::element_stresses;
 use crate::scene::membrane::Membrane;
 use crate::solver::{solve, Method, SolverSettings};
 
 /// The central N_xy and the direction of the tension lines.
-pub fn rows(formulation: Formulation) -> Result<Vec<Row>, VerifyError> {
-    let m = Membrane { nx: 48, ny: 16, formulation, ..Membrane::shear() };
+pub fn rows(formulation: ElementKind) -> Result<Vec<Row>, VerifyError> {
+    let m = Membrane { nx: 48, ny: 16, element_kind: formulation, ..Membrane::shear() };
     let (model, mut state) = m.build()?;
     let report =
         solve(&model, &SolverSettings { method: Method::Newton, ..SolverSettings::default() }, &mut state, 1.0)?;

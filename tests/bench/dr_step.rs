@@ -13,8 +13,8 @@
 
 use std::time::Instant;
 use wrinkle::assembly::Assembler;
-use wrinkle::element::mitc4::Stiffness;
-use wrinkle::element::Formulation;
+use wrinkle::element::ElementKind;
+use wrinkle::element::Stiffness;
 use wrinkle::model::dofs::DOFS_PER_NODE;
 use wrinkle::post::statistics::median;
 use wrinkle::scene::membrane::Membrane;
@@ -24,7 +24,7 @@ fn main() {
     let env = |k: &str, d: usize| std::env::var(k).ok().and_then(|s| s.parse().ok()).unwrap_or(d);
     let (repeats, steps) = (env("WRINKLE_REPEATS", 3), env("WRINKLE_STEPS", 400));
     let (nx, ny) = (env("WRINKLE_NX", 380), env("WRINKLE_NY", 128));
-    let mut m = Membrane { nx, ny, formulation: Formulation::Mitc4Rm, ..Membrane::shear() };
+    let mut m = Membrane { nx, ny, element_kind: ElementKind::Mitc4Rm, ..Membrane::shear() };
     m.imperfection.seed = 1;
     let (model, start) = m.build().expect("sheet builds");
     println!(

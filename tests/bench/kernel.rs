@@ -10,19 +10,19 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Through
 use std::hint::black_box;
 use wrinkle::assembly::Assembler;
 use wrinkle::element::section::{Material, ShellSection};
-use wrinkle::element::Formulation;
+use wrinkle::element::ElementKind;
 use wrinkle::model::dofs::{DOFS_PER_NODE, UX};
 use wrinkle::model::mesh::rectangle;
 use wrinkle::model::state::State;
 use wrinkle::model::{Model, ModelBuilder};
 use wrinkle::solver::SparseLdlt;
 
-fn shear_model(formulation: Formulation) -> Model {
+fn shear_model(formulation: ElementKind) -> Model {
     let mesh = rectangle(380.0, 128.0, 95, 32).unwrap();
     let section =
         ShellSection::new(Material { youngs_modulus: 3530.0, poisson_ratio: 0.3, density: 1.13e-9 }, 0.025).unwrap();
     let mut b = ModelBuilder::new(mesh, section);
-    b.formulation(formulation);
+    b.element_kind(formulation);
     for n in b.mesh().nodes_where(|x| x[1].abs() < 1e-9) {
         b.clamp(n).unwrap();
     }
@@ -53,7 +53,7 @@ fn perturbed_state(model: &Model) -> State {
 }
 
 fn kernels(c: &mut Criterion) {
-    let model = shear_model(Formulation::Mitc4);
+    let model = shear_model(ElementKind::Mitc4);
     let state = perturbed_state(&model);
     let asm = Assembler::new(&model);
     let nodal = model.mesh.n_nodes() * DOFS_PER_NODE;
@@ -79,7 +79,7 @@ fn kernels(c: &mut Criterion) {
     g.bench_function(BenchmarkId::new("tangent_assembly_2_threads", n_el), |b| {
         b.iter(|| black_box(asm2.tangent(&model, &state, &mut q, &mut k)))
     });
-    let rm = shear_model(Formulation::Mitc4Rm);
+    let rm = shear_model(ElementKind::Mitc4Rm);
     let asm_rm = Assembler::new(&rm);
     g.bench_function(BenchmarkId::new("internal_force_mitc4_rm", n_el), |b| {
         b.iter(|| black_box(asm_rm.internal_force(&rm, &state, &mut q)))

@@ -6,7 +6,7 @@
 //! the end state and strain energy, and the median over the runs of kinetic DR's wall time over
 //! each method's, both measured within the same run.
 
-use wrinkle::element::Formulation;
+use wrinkle::element::ElementKind;
 use wrinkle::model::state::State;
 use wrinkle::model::Model;
 use wrinkle::post::statistics::median;
@@ -18,7 +18,7 @@ fn main() {
     let repeats: usize = std::env::var("WRINKLE_REPEATS").ok().and_then(|s| s.parse().ok()).unwrap_or(3);
     let methods = [Method::Hybrid, Method::Kinetic, Method::Lbfgs];
     let sheet = |nx: usize, ny: usize| -> (String, Model, State, f64) {
-        let mut m = Membrane { nx, ny, formulation: Formulation::Mitc4Rm, ..Membrane::shear() };
+        let mut m = Membrane { nx, ny, element_kind: ElementKind::Mitc4Rm, ..Membrane::shear() };
         m.imperfection.seed = 1;
         let (model, state) = m.build().expect("sheet builds");
         (format!("shear {nx} × {ny}"), model, state, 1.0)

@@ -40,7 +40,7 @@ fn newton_converges_quadratically_near_the_solution() {
     // membrane strains that dwarf this thin strip's bending strains), then take single Newton
     // steps and measure the true error eₖ = ‖uₖ − u*‖. Quadratic: eₖ₊₁/eₖ² stays bounded and
     // the order log(eₖ₊₁/eₖ)/log(eₖ/eₖ₋₁) is ≈ 2 until round-off.
-    let (model, _) = strip(10.0, 16, [0.0, 0.0, 4.0], [0.0; 3], wrinkle::element::Formulation::Mitc4).unwrap();
+    let (model, _) = strip(10.0, 16, [0.0, 0.0, 4.0], [0.0; 3], wrinkle::element::ElementKind::Mitc4).unwrap();
     let mut newton = Newton::new(&model, NewtonSettings { r_tol: 1e-14, max_iter: 30 }).unwrap();
     let mut exact = State::reference(&model);
     newton.solve_path(&mut exact, &[0.25, 0.5, 0.75, 1.0], 4, |_, _, _| {}).unwrap();
@@ -83,7 +83,7 @@ fn newton_converges_quadratically_near_the_solution() {
 fn tangent_at_equilibrium_is_the_symmetric_finite_difference_jacobian_of_the_residual() {
     // At a converged equilibrium under forces only, the Jacobian of r with respect to the
     // exact-rotation update equals the chart Hessian K, which must therefore be symmetric.
-    let (model, _) = strip(10.0, 4, [0.0, 0.0, 4.0], [0.0; 3], wrinkle::element::Formulation::Mitc4).unwrap();
+    let (model, _) = strip(10.0, 4, [0.0, 0.0, 4.0], [0.0; 3], wrinkle::element::ElementKind::Mitc4).unwrap();
     let mut newton = Newton::new(&model, NewtonSettings { r_tol: 1e-16, max_iter: 30 }).unwrap();
     let mut state = State::reference(&model);
     newton.solve_path(&mut state, &[0.25, 0.5, 0.75, 1.0], 4, |_, _, _| {}).unwrap();
@@ -173,7 +173,7 @@ fn negative_pivots_count_the_negative_eigenvalues_of_a_tridiagonal_matrix() {
 
 #[test]
 fn newton_reports_typed_outcomes_instead_of_panicking() {
-    let (model, _) = strip(10.0, 16, [0.0, 0.0, 4.0], [0.0; 3], wrinkle::element::Formulation::Mitc4).unwrap();
+    let (model, _) = strip(10.0, 16, [0.0, 0.0, 4.0], [0.0; 3], wrinkle::element::ElementKind::Mitc4).unwrap();
     // Iteration cap: the full load in one step with two iterations allowed.
     let mut newton = Newton::new(&model, NewtonSettings { r_tol: 1e-14, max_iter: 2 }).unwrap();
     let mut state = State::reference(&model);

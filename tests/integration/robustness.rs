@@ -453,7 +453,7 @@ fn the_residual_measure_does_not_sit_on_round_off() {
         assert!(r.strain_energy.abs() < 1e-20, "{method}: W {}", r.strain_energy);
     }
     let (model, tip) =
-        wrinkle::verify::cantilever::strip(10.0, 16, [0.0, 0.0, 4e-6], [0.0; 3], wrinkle::element::Formulation::Mitc4)
+        wrinkle::verify::cantilever::strip(10.0, 16, [0.0, 0.0, 4e-6], [0.0; 3], wrinkle::element::ElementKind::Mitc4)
             .unwrap();
     let mut state = State::reference(&model);
     let rep = Newton::new(&model, NewtonSettings { r_tol: 1e-10, max_iter: 30 }).unwrap().solve(&mut state, 1.0);

@@ -161,7 +161,7 @@ fn a_wall_clock_limit_ends_every_method_with_its_own_outcome() {
 #[test]
 fn kinetic_dr_and_fire_reach_the_ldlt_solution_of_a_linear_problem() {
     let (model, tip) =
-        wrinkle::verify::cantilever::strip(10.0, 16, [0.0, 0.0, 4e-3], [0.0; 3], wrinkle::element::Formulation::Mitc4)
+        wrinkle::verify::cantilever::strip(10.0, 16, [0.0, 0.0, 4e-3], [0.0; 3], wrinkle::element::ElementKind::Mitc4)
             .unwrap();
     let mut linear = State::reference(&model);
     wrinkle::solver::Newton::new(&model, wrinkle::solver::NewtonSettings::default())

@@ -640,7 +640,7 @@ fn the_scordelis_lo_roof_from_a_mesh_file_matches_the_benchmark_and_the_built_in
     let phi = 40f64.to_radians();
     let point = model.mesh.nearest_node([25.0, 25.0 * phi.sin(), 25.0 * phi.cos()]);
     let w = -1000.0 * state.displacement[point][2];
-    let built_in = wrinkle::verify::scordelis_lo::midside_deflection(16, wrinkle::element::Formulation::Mitc4).unwrap();
+    let built_in = wrinkle::verify::scordelis_lo::midside_deflection(16, wrinkle::element::ElementKind::Mitc4).unwrap();
     println!("mesh file {w:.6}, built-in row {built_in:.6}, reference 0.3024");
     assert!((w / 0.3024 - 1.0).abs() < 0.02, "{w} against 0.3024");
     assert!((w / built_in - 1.0).abs() < 2e-3, "{w} against the built-in {built_in}");

@@ -7,7 +7,7 @@
 //! - Stretched sheet: the tension lines run along x.
 //! - A compressed sheet carries no load: no taut element, no tension.
 
-use wrinkle::element::{ElementConstants, Formulation};
+use wrinkle::element::{ElementConstants, ElementKind};
 use wrinkle::post::tension_lines::{centre, Centre};
 use wrinkle::post::wrinkles::{element_stresses, ElementStress, MembraneState};
 use wrinkle::scene::membrane::Membrane;
@@ -16,7 +16,7 @@ use wrinkle::solver::{solve, Method, SolverSettings};
 fn solve_membrane(m: &Membrane, method: Method) -> (wrinkle::model::Model, Vec<ElementStress>, f64) {
     let (model, mut state) = m.build().unwrap();
     let report = solve(&model, &SolverSettings { method, ..SolverSettings::default() }, &mut state, 1.0).unwrap();
-    assert!(report.converged(), "{:?} {method:?}: {}", m.formulation, report.outcome);
+    assert!(report.converged(), "{:?} {method:?}: {}", m.element_kind, report.outcome);
     assert_eq!(report.final_inertia.map(|i| i.negative), Some(0), "a stable state");
     let s = element_stresses(&model, &state);
     (model, s, report.strain_energy)
@@ -44,7 +44,7 @@ fn wrinkled_overlap(a: &[ElementStress], b: &[ElementStress]) -> f64 {
 #[test]
 fn sheared_sheet_carries_one_plus_nu_over_two_of_the_flat_shear_along_45_degree_tension_lines() {
     // 8 mm elements: the shell's centre is fully wrinkled there too (asserted below).
-    let tf = Membrane { nx: 48, ny: 16, formulation: Formulation::MembraneTf, ..Membrane::shear() };
+    let tf = Membrane { nx: 48, ny: 16, element_kind: ElementKind::MembraneTf, ..Membrane::shear() };
     let (model, s, _) = solve_membrane(&tf, Method::Newton);
     let c = at_centre(&tf, &model, &s);
     let m = tf.material;
@@ -59,7 +59,7 @@ fn sheared_sheet_carries_one_plus_nu_over_two_of_the_flat_shear_along_45_degree_
 
     // The shell on the same mesh: its wrinkled region and central shear against the tension
     // field's.
-    let shell = Membrane { formulation: Formulation::Mitc4, ..tf };
+    let shell = Membrane { element_kind: ElementKind::Mitc4, ..tf };
     let (_, b, _) = solve_membrane(&shell, Method::Hybrid);
     let cb = at_centre(&shell, &model, &b);
     let overlap = wrinkled_overlap(&s, &b);
@@ -76,7 +76,7 @@ fn sheared_sheet_carries_one_plus_nu_over_two_of_the_flat_shear_along_45_degree_
 
 #[test]
 fn stretched_sheet_tension_lines_run_along_the_stretch() {
-    let tf = Membrane { nx: 38, ny: 20, formulation: Formulation::MembraneTf, ..Membrane::tension() };
+    let tf = Membrane { nx: 38, ny: 20, element_kind: ElementKind::MembraneTf, ..Membrane::tension() };
     let (model, s, _) = solve_membrane(&tf, Method::Newton);
     let c = at_centre(&tf, &model, &s);
     eprintln!(
@@ -96,7 +96,7 @@ fn stretched_sheet_tension_lines_run_along_the_stretch() {
 fn a_compressed_sheet_carries_no_load() {
     // x = 380 moved by -5 mm: nothing may be taut, the centre holds no tension, and what energy
     // there is belongs to the slack regularisation alone: it scales with η.
-    let tf = Membrane { nx: 38, ny: 20, delta: -5.0, formulation: Formulation::MembraneTf, ..Membrane::tension() };
+    let tf = Membrane { nx: 38, ny: 20, delta: -5.0, element_kind: ElementKind::MembraneTf, ..Membrane::tension() };
     let (model, s, energy) = solve_membrane(&tf, Method::Newton);
     let c = at_centre(&tf, &model, &s);
     let taut = s.iter().filter(|e| e.state == MembraneState::Taut).count();
@@ -119,7 +119,7 @@ fn a_compressed_sheet_carries_no_load() {
 fn every_method_reaches_the_same_tension_field() {
     // The tension field has one stable state: DR (with its mass from the elastic bound of the
     // tangent), the hybrid, Newton, PTC, L-BFGS and the trust region must all find it.
-    let tf = Membrane { nx: 38, ny: 13, formulation: Formulation::MembraneTf, ..Membrane::shear() };
+    let tf = Membrane { nx: 38, ny: 13, element_kind: ElementKind::MembraneTf, ..Membrane::shear() };
     let energies: Vec<(Method, f64)> = [
         Method::Newton,
         Method::Ptc,
@@ -143,7 +143,7 @@ fn the_edge_reaction_is_the_derivative_of_the_energy_with_respect_to_delta() {
     // Displacement control: the reaction of the moved edge is dW/dδ (virtual work), here by a
     // central difference over δ ± 0.01 mm on the tension field, whose state is smooth in δ.
     use wrinkle::post::wrinkles::prescribed_reaction;
-    let tf = Membrane { nx: 38, ny: 13, formulation: Formulation::MembraneTf, ..Membrane::shear() };
+    let tf = Membrane { nx: 38, ny: 13, element_kind: ElementKind::MembraneTf, ..Membrane::shear() };
     let (model, mut state) = tf.build().unwrap();
     let st = SolverSettings { method: Method::Newton, ..SolverSettings::default() };
     assert!(solve(&model, &st, &mut state, 1.0).unwrap().converged());

@@ -10,7 +10,7 @@
 //! | membrane_patch | exact homogeneous deformation | E = ½(FᵀF − I) | 1e-10 |
 //! Values live in `tests/data/*.csv` (copies of the shared reference tables).
 
-use wrinkle::element::Formulation;
+use wrinkle::element::ElementKind;
 use wrinkle::verify::{cantilever, hemisphere, patch, scordelis_lo, Row, VerifyError};
 
 fn check(rows: Result<Vec<Row>, VerifyError>, expected_rows: usize) {
@@ -28,42 +28,42 @@ fn check(rows: Result<Vec<Row>, VerifyError>, expected_rows: usize) {
 
 #[test]
 fn roll_up() {
-    for f in Formulation::SHELLS {
+    for f in ElementKind::SHELLS {
         check(cantilever::roll_up(f), 8);
     }
 }
 
 #[test]
 fn end_shear() {
-    for f in Formulation::SHELLS {
+    for f in ElementKind::SHELLS {
         check(cantilever::end_shear(f), 8);
     }
 }
 
 #[test]
 fn hemisphere_18deg_hole() {
-    for f in Formulation::SHELLS {
+    for f in ElementKind::SHELLS {
         check(hemisphere::sze_hemisphere(f), 8);
     }
 }
 
 #[test]
 fn scordelis_lo() {
-    for f in Formulation::SHELLS {
+    for f in ElementKind::SHELLS {
         check(scordelis_lo::scordelis_lo(f), 1);
     }
 }
 
 #[test]
 fn pinched_hemisphere() {
-    for f in Formulation::SHELLS {
+    for f in ElementKind::SHELLS {
         check(hemisphere::pinched_hemisphere(f), 2);
     }
 }
 
 #[test]
 fn membrane_patch() {
-    for f in Formulation::SHELLS {
+    for f in ElementKind::SHELLS {
         check(patch::membrane_patch(f), 2);
     }
 }
@@ -72,7 +72,7 @@ fn membrane_patch() {
 fn scordelis_lo_converges_from_below_with_refinement() {
     // MITC4 approaches the roof's value monotonically from below (MacNeal & Harder's tables).
     let w: Vec<f64> =
-        [4, 8, 16].iter().map(|&n| scordelis_lo::midside_deflection(n, Formulation::Mitc4).unwrap()).collect();
+        [4, 8, 16].iter().map(|&n| scordelis_lo::midside_deflection(n, ElementKind::Mitc4).unwrap()).collect();
     eprintln!("Scordelis-Lo 4x4, 8x8, 16x16: {w:?}");
     assert!(w[0] < w[1] && w[1] < w[2] && w[2] < 0.3024 * 1.02, "{w:?}");
 }
@@ -84,8 +84,8 @@ fn scordelis_lo_converges_from_below_with_refinement() {
 /// be the README's 2.7 % of L (within 0.2 %).
 #[test]
 fn the_roll_up_error_falls_with_the_square_of_the_element_size() {
-    let e16 = cantilever::roll_up_closing_error(16, Formulation::Mitc4).unwrap();
-    let e32 = cantilever::roll_up_closing_error(32, Formulation::Mitc4).unwrap();
+    let e16 = cantilever::roll_up_closing_error(16, ElementKind::Mitc4).unwrap();
+    let e32 = cantilever::roll_up_closing_error(32, ElementKind::Mitc4).unwrap();
     let order = (e16 / e32).log2();
     eprintln!("closing error / L: 16 x 1 {e16:.4e}, 32 x 1 {e32:.4e}, order {order:.3}");
     assert!((order - 2.0).abs() < 0.2, "observed order {order}");
@@ -98,7 +98,7 @@ fn the_roll_up_error_falls_with_the_square_of_the_element_size() {
 #[ignore = "about a minute: the full table for the README"]
 fn corrugation_table() {
     use wrinkle::verify::corrugation::evaluate;
-    for f in Formulation::SHELLS {
+    for f in ElementKind::SHELLS {
         for angle in [0.0, 30.0, 45.0] {
             for n in [14, 28, 56] {
                 let c = evaluate(n, angle, f).unwrap();
@@ -124,21 +124,21 @@ fn corrugation_table() {
 #[test]
 fn corrugation_under_twist() {
     use wrinkle::verify::corrugation::evaluate;
-    for f in Formulation::SHELLS {
+    for f in ElementKind::SHELLS {
         let rows = wrinkle::verify::corrugation::rows(f).unwrap();
         assert_eq!(rows.len(), 4);
         let counted: Vec<_> = rows.into_iter().filter(|r| r.counts()).collect();
-        let expected = if f == Formulation::Mitc4Rm { 4 } else { 1 };
+        let expected = if f == ElementKind::Mitc4Rm { 4 } else { 1 };
         check(Ok(counted), expected);
     }
-    let m7 = evaluate(28, 45.0, Formulation::Mitc4).unwrap();
-    let m35 = evaluate(14, 45.0, Formulation::Mitc4).unwrap();
+    let m7 = evaluate(28, 45.0, ElementKind::Mitc4).unwrap();
+    let m35 = evaluate(14, 45.0, ElementKind::Mitc4).unwrap();
     assert!(
         (m7.total - 1.30).abs() < 0.03 && (m35.total - 10.3).abs() < 0.5 && (m7.parts[0] - 0.35).abs() < 0.02,
         "{m7:?} {m35:?}"
     );
-    let n7 = evaluate(28, 45.0, Formulation::Mitc4NoTwist).unwrap();
-    let n14 = evaluate(56, 45.0, Formulation::Mitc4NoTwist).unwrap();
-    let m14 = evaluate(56, 45.0, Formulation::Mitc4).unwrap();
+    let n7 = evaluate(28, 45.0, ElementKind::Mitc4NoTwist).unwrap();
+    let n14 = evaluate(56, 45.0, ElementKind::Mitc4NoTwist).unwrap();
+    let m14 = evaluate(56, 45.0, ElementKind::Mitc4).unwrap();
     assert!(n7.parts[0] < 0.6 * m7.parts[0] && n14.parts[0] < 0.3 * m14.parts[0], "{n7:?} {n14:?}");
 }
