@@ -8,8 +8,8 @@
 //! | `mitc4_rm` | `mitc4_rm.rs` | at the centre, with hourglass control (no locking under twist) |
 //! | `membrane_tf` | `membrane_tf.rs` | tension-field law, no bending or shear |
 //!
-//! Adding a kind: its file (a `shell::Membrane` and a constructor), an arm of [`ElementKind`]
-//! with its spelling, and an arm of [`Element`]. Kernels take `&self`, are `Sync`, and write
+//! Adding a kind: its file (a `shell::Membrane`, its type and a `new`) and one line of
+//! `element_kinds!` with its spelling. Kernels take `&self`, are `Sync`, and write
 //! into caller-owned buffers; they never learn which scene they serve.
 
 pub mod membrane_tf;
@@ -20,35 +20,103 @@ pub mod section;
 pub mod shell;
 pub mod tension_field;
 
-pub use shell::{nodal_area_shares, DirectorGradient, Stiffness, ELEMENT_DOFS};
+pub use shell::{nodal_area_shares, DirectorGradient, ElementMatrix, Stiffness, ELEMENT_DOFS};
 
 use crate::math::vec3::V3;
 use section::ShellSection;
 use tension_field::TensionField;
 
-/// The element kinds, chosen by name.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
-pub enum ElementKind {
+/// The element kinds, each written once: its doc, its variant, its study-file spelling and
+/// its kernel type. Writes [`ElementKind`] with its spellings, [`Element`] (one arm per kind),
+/// `Element::new`, `Element::kind` and the dispatch of every [`Kernel`] method.
+macro_rules! element_kinds {
+    ($($(#[$attr:meta])* $variant:ident => $spelling:literal, $kernel:ty;)+) => {
+        /// The element kinds, chosen by name.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+        pub enum ElementKind {
+            $($(#[$attr])* $variant,)+
+        }
+
+        crate::param::spellings!(ElementKind { $($variant => $spelling),+ });
+
+        /// One element of a model, of any kind.
+        #[derive(Clone, Debug)]
+        pub enum Element {
+            $(#[doc = $spelling] $variant($kernel),)+
+        }
+
+        impl Element {
+            /// Precompute an element of `kind` from its reference nodes (mm) and unit
+            /// directors; the section carries the kinds' constants.
+            pub fn new(kind: ElementKind, nodes: [usize; 4], x: [V3; 4], d: [V3; 4], section: &ShellSection) -> Result<Element, String> {
+                Ok(match kind {
+                    $(ElementKind::$variant => Element::$variant(<$kernel>::new(nodes, x, d, section)?),)+
+                })
+            }
+
+            /// The element's kind.
+            pub fn kind(&self) -> ElementKind {
+                match self {
+                    $(Element::$variant(_) => ElementKind::$variant,)+
+                }
+            }
+        }
+
+        impl Kernel for Element {
+            #[inline(always)]
+            fn nodes(&self) -> &[usize; 4] {
+                match self { $(Element::$variant(e) => e.nodes(),)+ }
+            }
+            #[inline(always)]
+            fn internal_force(&self, kin: &ElementKinematics, q: &mut [f64; ELEMENT_DOFS]) -> f64 {
+                match self { $(Element::$variant(e) => e.internal_force(kin, q),)+ }
+            }
+            #[inline(always)]
+            fn tangent(&self, kin: &ElementKinematics, q: &mut [f64; ELEMENT_DOFS], k: &mut ElementMatrix) -> f64 {
+                match self { $(Element::$variant(e) => e.tangent(kin, q, k),)+ }
+            }
+            #[inline(always)]
+            fn stiffness_bound(&self, kin: &ElementKinematics, q: &mut [f64; ELEMENT_DOFS], k: &mut ElementMatrix) -> f64 {
+                match self { $(Element::$variant(e) => e.stiffness_bound(kin, q, k),)+ }
+            }
+            fn director_gradient(&self, x: &[V3; 4], d: &[V3; 4], out: &mut DirectorGradient) -> f64 {
+                match self { $(Element::$variant(e) => e.director_gradient(x, d, out),)+ }
+            }
+            fn energy_parts(&self, x: &[V3; 4], d: &[V3; 4]) -> [f64; 3] {
+                match self { $(Element::$variant(e) => e.energy_parts(x, d),)+ }
+            }
+            fn membrane_strains(&self, x: &[V3; 4]) -> [[f64; 3]; 4] {
+                match self { $(Element::$variant(e) => e.membrane_strains(x),)+ }
+            }
+            fn gauss_areas(&self) -> [f64; 4] {
+                match self { $(Element::$variant(e) => e.gauss_areas(),)+ }
+            }
+            fn tension_field(&self) -> Option<&TensionField> {
+                match self { $(Element::$variant(e) => e.tension_field(),)+ }
+            }
+        }
+    };
+}
+
+element_kinds! {
     /// MITC4 (Dvorkin & Bathe 1984), the paper's element: transverse shear tied at A, B, C, D,
     /// membrane strains at the Gauss points. Locks under twist (design.md §2.1a).
     #[default]
-    Mitc4,
+    Mitc4 => "mitc4", mitc4::Mitc4;
     /// MITC4 with the squared bilinear twist taken off the membrane strains
     /// (`mitc4_notwist::Twist`): an experimental remedy, measured against the corrugation test.
-    Mitc4NoTwist,
+    Mitc4NoTwist => "mitc4_notwist", mitc4_notwist::Mitc4NoTwist;
     /// MITC4 bending and transverse shear with the membrane strains taken at the centre alone
     /// (one-point quadrature) and stabilised against its hourglass modes by their assumed
     /// linear strains (`mitc4_rm::ReducedMembrane`): the twist of a bilinear surface does not
     /// enter the membrane energy, so the element can corrugate across its mesh lines without
     /// stretching (design.md §2.1a).
-    Mitc4Rm,
+    Mitc4Rm => "mitc4_rm", mitc4_rm::Mitc4Rm;
     /// The MITC4 membrane part alone with the tension-field law (`tension_field`): no bending,
     /// no transverse shear, no compression. The scenes hold it in its plane (u_z and the
     /// rotations fixed): the in-plane state of a wrinkled sheet, not its wrinkles.
-    MembraneTf,
+    MembraneTf => "membrane_tf", membrane_tf::MembraneTf;
 }
-
-crate::param::spellings!(ElementKind { Mitc4 => "mitc4", Mitc4NoTwist => "mitc4_notwist", Mitc4Rm => "mitc4_rm", MembraneTf => "membrane_tf" });
 
 impl ElementKind {
     /// The shell kinds (bending and shear), which the shell benchmarks verify.
@@ -129,63 +197,11 @@ pub trait Kernel {
     fn tension_field(&self) -> Option<&TensionField>;
 }
 
-/// One element of a model, of any kind.
-#[derive(Clone, Debug)]
-pub enum Element {
-    /// `mitc4`.
-    Mitc4(mitc4::Mitc4),
-    /// `mitc4_notwist`.
-    Mitc4NoTwist(mitc4_notwist::Mitc4NoTwist),
-    /// `mitc4_rm`.
-    Mitc4Rm(mitc4_rm::Mitc4Rm),
-    /// `membrane_tf`.
-    MembraneTf(membrane_tf::MembraneTf),
-}
-
-/// Call a `Kernel` method on whichever kind the element is.
-macro_rules! dispatch {
-    ($self:ident, $e:ident => $call:expr) => {
-        match $self {
-            Element::Mitc4($e) => $call,
-            Element::Mitc4NoTwist($e) => $call,
-            Element::Mitc4Rm($e) => $call,
-            Element::MembraneTf($e) => $call,
-        }
-    };
-}
-
 impl Element {
-    /// Precompute an element of `kind` from its reference nodes (mm) and unit directors; the
-    /// section carries the kinds' constants.
-    pub fn new(
-        kind: ElementKind,
-        nodes: [usize; 4],
-        x: [V3; 4],
-        d: [V3; 4],
-        section: &ShellSection,
-    ) -> Result<Element, String> {
-        Ok(match kind {
-            ElementKind::Mitc4 => Element::Mitc4(mitc4::Mitc4::new(nodes, x, d, section)?),
-            ElementKind::Mitc4NoTwist => Element::Mitc4NoTwist(mitc4_notwist::Mitc4NoTwist::new(nodes, x, d, section)?),
-            ElementKind::Mitc4Rm => Element::Mitc4Rm(mitc4_rm::Mitc4Rm::new(nodes, x, d, section)?),
-            ElementKind::MembraneTf => Element::MembraneTf(membrane_tf::MembraneTf::new(nodes, x, d, section)?),
-        })
-    }
-
-    /// The element's kind.
-    pub fn kind(&self) -> ElementKind {
-        match self {
-            Element::Mitc4(_) => ElementKind::Mitc4,
-            Element::Mitc4NoTwist(_) => ElementKind::Mitc4NoTwist,
-            Element::Mitc4Rm(_) => ElementKind::Mitc4Rm,
-            Element::MembraneTf(_) => ElementKind::MembraneTf,
-        }
-    }
-
     /// Global node indices.
     #[inline(always)]
     pub fn nodes(&self) -> [usize; 4] {
-        *dispatch!(self, e => e.nodes())
+        *Kernel::nodes(self)
     }
 
     /// Q and a tangent of the requested kind; returns W.
@@ -194,57 +210,13 @@ impl Element {
         &self,
         kin: &ElementKinematics,
         q: &mut [f64; ELEMENT_DOFS],
-        k: &mut [[f64; ELEMENT_DOFS]; ELEMENT_DOFS],
+        k: &mut ElementMatrix,
         kind: Stiffness,
     ) -> f64 {
         match kind {
             Stiffness::Consistent => self.tangent(kin, q, k),
             Stiffness::ElasticBound => self.stiffness_bound(kin, q, k),
         }
-    }
-}
-
-impl Kernel for Element {
-    #[inline(always)]
-    fn nodes(&self) -> &[usize; 4] {
-        dispatch!(self, e => e.nodes())
-    }
-    #[inline(always)]
-    fn internal_force(&self, kin: &ElementKinematics, q: &mut [f64; ELEMENT_DOFS]) -> f64 {
-        dispatch!(self, e => e.internal_force(kin, q))
-    }
-    #[inline(always)]
-    fn tangent(
-        &self,
-        kin: &ElementKinematics,
-        q: &mut [f64; ELEMENT_DOFS],
-        k: &mut [[f64; ELEMENT_DOFS]; ELEMENT_DOFS],
-    ) -> f64 {
-        dispatch!(self, e => e.tangent(kin, q, k))
-    }
-    #[inline(always)]
-    fn stiffness_bound(
-        &self,
-        kin: &ElementKinematics,
-        q: &mut [f64; ELEMENT_DOFS],
-        k: &mut [[f64; ELEMENT_DOFS]; ELEMENT_DOFS],
-    ) -> f64 {
-        dispatch!(self, e => e.stiffness_bound(kin, q, k))
-    }
-    fn director_gradient(&self, x: &[V3; 4], d: &[V3; 4], out: &mut DirectorGradient) -> f64 {
-        dispatch!(self, e => e.director_gradient(x, d, out))
-    }
-    fn energy_parts(&self, x: &[V3; 4], d: &[V3; 4]) -> [f64; 3] {
-        dispatch!(self, e => e.energy_parts(x, d))
-    }
-    fn membrane_strains(&self, x: &[V3; 4]) -> [[f64; 3]; 4] {
-        dispatch!(self, e => e.membrane_strains(x))
-    }
-    fn gauss_areas(&self) -> [f64; 4] {
-        dispatch!(self, e => e.gauss_areas())
-    }
-    fn tension_field(&self) -> Option<&TensionField> {
-        dispatch!(self, e => e.tension_field())
     }
 }
 

@@ -312,7 +312,7 @@ pub(super) trait Membrane {
 }
 
 /// A 20 × 20 element matrix.
-pub(super) type ElementMatrix = [[f64; ELEMENT_DOFS]; ELEMENT_DOFS];
+pub type ElementMatrix = [[f64; ELEMENT_DOFS]; ELEMENT_DOFS];
 
 /// The geometric part of the tangent before it meets the rotations: s_xx couples the node
 /// positions, s_xd positions and directors (times the constant second derivatives of the
