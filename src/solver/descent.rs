@@ -3,11 +3,10 @@
 //! shift K + M/Δτ (PTC's, `ptc` module), the direction of K's lowest eigenvalue, and the end
 //! of a descent at R ≤ r_tol: stable, or a saddle to escape from along negative curvature.
 
-use super::executor::Executor;
 use super::linear::Inertia;
 use super::newton::PhaseEnd;
 use super::problem::{Counted, Evaluation, Problem};
-use super::report::{Outcome, SwitchReason};
+use super::report::{Outcome, SolveReport, SwitchReason};
 use crate::model::state::State;
 
 /// Indefinite shifts in a row before a method gives up (Δτ has then shrunk by 4⁶⁰).
@@ -83,18 +82,17 @@ const INVERSE_ITERATIONS: usize = 30;
 const MAX_INVERSE_ITERATIONS: usize = 300;
 
 /// The start of an iteration of a method that assembles the tangent at every step (PTC, the
-/// trust region): the wall clock, then K, r, R and W at the state, R and W into the report.
-/// Err when the clock has run out (`PhaseEnd::Stopped`) or the evaluation is not finite
-/// (`PhaseEnd::Left(Diverged)`); `PhaseEnd::outcome` is then the solve's outcome.
+/// trust region): K, r, R and W at the state, R and W into the report. Err when the evaluation
+/// is not finite (`PhaseEnd::Left(Diverged)`); `PhaseEnd::outcome` is then the solve's outcome.
+/// (The executor has checked the clock before the iteration.)
 pub fn tangent_iteration<P: Problem>(
     ev: &mut Counted<P>,
     state: &State,
-    exec: &mut Executor,
+    report: &mut SolveReport,
 ) -> Result<Evaluation, PhaseEnd> {
-    exec.check_clock().map_err(PhaseEnd::Stopped)?;
     let a = ev.tangent(state);
-    exec.report.residual = a.residual;
-    exec.report.strain_energy = a.energy;
+    report.residual = a.residual;
+    report.strain_energy = a.energy;
     if !a.is_finite() {
         return Err(PhaseEnd::Left(SwitchReason::Diverged));
     }
@@ -302,32 +300,32 @@ pub fn settle<P: Problem>(
     mass_safety: f64,
     dtau: f64,
     end: &mut EndGame,
-    exec: &mut Executor,
+    report: &mut SolveReport,
 ) -> bool {
     match stability(ev, mass, mass_safety, dtau, end.shift) {
         Stability::Stable(inertia) => {
-            exec.report.final_inertia = Some(inertia);
-            exec.report.outcome = Outcome::Converged;
+            report.final_inertia = Some(inertia);
+            report.outcome = Outcome::Converged;
             true
         }
         Stability::Failed => {
-            exec.report.outcome = Outcome::Diverged;
+            report.outcome = Outcome::Diverged;
             true
         }
         Stability::Saddle(x, sigma) => {
-            if exec.report.escapes >= MAX_ESCAPES || !escape(ev, state, r, &x) {
+            if report.escapes >= MAX_ESCAPES || !escape(ev, state, r, &x) {
                 // The saddle is the end: its inertia, from K (still the state's: an escape
                 // that finds no move leaves the state and K as they were).
                 match ev.factorize() {
                     Ok(inertia) => {
-                        exec.report.final_inertia = Some(inertia);
-                        exec.report.outcome = Outcome::Converged;
+                        report.final_inertia = Some(inertia);
+                        report.outcome = Outcome::Converged;
                     }
-                    Err(_) => exec.report.outcome = Outcome::Diverged,
+                    Err(_) => report.outcome = Outcome::Diverged,
                 }
                 return true;
             }
-            exec.report.escapes += 1;
+            report.escapes += 1;
             end.escaped(sigma);
             false
         }

@@ -10,8 +10,12 @@
 //! assembled tangent at the current state; the mass is rebuilt at the start and then every
 //! `rebuild_interval` steps, because membrane tension stiffens the sheet as it deforms.
 
-use super::executor::{Executor, Stop};
+use super::executor::Executor;
+use super::iteration::Stop;
+use super::iteration::{Next, Solver, Step};
 use super::problem::{Counted, Problem};
+use super::report::Outcome;
+use super::report::{Iteration, SolveReport};
 use crate::model::dofs::DOFS_PER_NODE;
 use crate::model::state::State;
 use crate::model::Model;
@@ -109,21 +113,32 @@ pub enum DrExit {
 
 /// A relaxation: a method that moves the state towards equilibrium step by step without
 /// solving with the tangent, and that the hybrid can stop and resume (its velocities persist).
-pub trait Relaxation {
-    /// Relax from `state` until `tol` holds, `phase_steps` steps are taken, or a budget of the
-    /// executor ends it.
-    fn relax<P: Problem>(
-        &mut self,
-        ev: &mut Counted<P>,
-        state: &mut State,
-        tol: Tolerances,
-        phase_steps: usize,
-        exec: &mut Executor,
-    ) -> DrExit;
+/// Each phase is set (`phase`) and then run as a `Solver` ending with a [`DrExit`].
+pub trait Relaxation<P: Problem>: Solver<P, End = DrExit> {
+    /// The next phase relaxes until `tol` holds or it has taken `phase_steps` steps.
+    fn phase(&mut self, tol: Tolerances, phase_steps: usize);
     /// The current velocities (free DOFs).
     fn velocity(&self) -> &[f64];
     /// Resume with these velocities.
     fn set_velocity(&mut self, v: &[f64]);
+}
+
+impl From<Stop> for DrExit {
+    fn from(stop: Stop) -> Self {
+        DrExit::Stopped(stop)
+    }
+}
+
+impl From<DrExit> for Outcome {
+    /// A relaxation run alone to the final tolerances (it has no phase limit).
+    fn from(exit: DrExit) -> Self {
+        match exit {
+            DrExit::Met => Outcome::Converged,
+            DrExit::PhaseLimit => Outcome::StepBudget,
+            DrExit::Stopped(stop) => stop.into(),
+            DrExit::Diverged => Outcome::Diverged,
+        }
+    }
 }
 
 /// Dynamic-relaxation engine with its buffers (forces and the tangent live in the case's
@@ -148,18 +163,19 @@ pub struct DynamicRelaxation {
     fire: FireState,
     /// The increment of the last step, Δt v (FIRE; the velocity itself for Δt = 1).
     du: Vec<f64>,
+    /// The current phase: its tolerances, its step limit and the steps it has taken.
+    tol: Tolerances,
+    phase_steps: usize,
+    taken: usize,
+    /// R and U of the state the next step starts from.
+    residual: f64,
+    displacement: f64,
 }
 
-impl Relaxation for DynamicRelaxation {
-    fn relax<P: Problem>(
-        &mut self,
-        ev: &mut Counted<P>,
-        state: &mut State,
-        tol: Tolerances,
-        phase_steps: usize,
-        exec: &mut Executor,
-    ) -> DrExit {
-        self.run(ev, state, tol, phase_steps, exec)
+impl<P: Problem> Relaxation<P> for DynamicRelaxation {
+    fn phase(&mut self, tol: Tolerances, phase_steps: usize) {
+        self.tol = tol;
+        self.phase_steps = phase_steps;
     }
     fn velocity(&self) -> &[f64] {
         &self.v
@@ -190,7 +206,26 @@ impl DynamicRelaxation {
             have_q_prev: false,
             fire: FireState::default(),
             du: if damping == Damping::Fire { vec![0.0; n] } else { Vec::new() },
+            tol: Tolerances { r_tol: 0.0, u_tol: 0.0 },
+            phase_steps: usize::MAX,
+            taken: 0,
+            residual: f64::NAN,
+            displacement: f64::INFINITY,
         }
+    }
+
+    /// Run one phase of DR from `state` at the workspace's load factor until `tol` holds,
+    /// `phase_steps` steps are taken, or a budget of the executor ends it.
+    pub fn run<P: Problem>(
+        &mut self,
+        ev: &mut Counted<P>,
+        state: &mut State,
+        tol: Tolerances,
+        phase_steps: usize,
+        exec: &mut Executor,
+    ) -> DrExit {
+        Relaxation::<P>::phase(self, tol, phase_steps);
+        exec.run(self, ev, state)
     }
 
     /// Zero the velocities (start from rest).
@@ -222,145 +257,172 @@ impl DynamicRelaxation {
     }
 
     /// r at the state; returns R and records the strain energy.
-    fn residual<P: Problem>(ev: &mut Counted<P>, state: &State, exec: &mut Executor) -> f64 {
+    fn residual<P: Problem>(ev: &mut Counted<P>, state: &State, report: &mut SolveReport) -> f64 {
         let e = ev.residual(state);
-        exec.report.strain_energy = e.energy;
+        report.strain_energy = e.energy;
         e.residual
     }
+}
 
-    /// Run DR from `state` at the workspace's load factor until `tol` holds, `phase_steps`
-    /// steps are taken, or a budget of the executor ends it.
-    pub fn run<P: Problem>(
-        &mut self,
-        ev: &mut Counted<P>,
-        state: &mut State,
-        tol: Tolerances,
-        phase_steps: usize,
-        exec: &mut Executor,
-    ) -> DrExit {
+impl<P: Problem> Solver<P> for DynamicRelaxation {
+    type End = DrExit;
+
+    fn iteration(&self) -> Iteration {
+        Iteration::DrStep
+    }
+
+    /// The phase starts at the workspace's load factor: prescribed DOFs, the mass where it is
+    /// due, R of the state.
+    fn init(&mut self, ev: &mut Counted<P>, state: &mut State, report: &mut SolveReport) -> Option<DrExit> {
         state.apply_prescribed(ev.model(), ev.load_factor());
         if !self.have_mass || self.steps_since_mass >= self.mass_settings.rebuild_interval {
             self.rebuild_mass(ev, state);
         }
-        let mut residual = Self::residual(ev, state, exec);
-        let mut displacement = f64::INFINITY;
-        let mut taken = 0;
-        loop {
-            exec.report.residual = residual;
-            exec.report.displacement = displacement;
-            if !residual.is_finite() {
-                return DrExit::Diverged;
-            }
-            // Met at the start only when already in equilibrium (no motion needed).
-            if residual <= tol.r_tol && (displacement <= tol.u_tol || (taken == 0 && residual == 0.0)) {
-                return DrExit::Met;
-            }
-            if taken >= phase_steps {
-                return DrExit::PhaseLimit;
-            }
-            if let Err(stop) = exec.check_dr() {
-                return DrExit::Stopped(stop);
-            }
-            if self.steps_since_mass >= self.mass_settings.rebuild_interval {
-                self.rebuild_mass(ev, state);
-                residual = Self::residual(ev, state, exec);
-            }
-            if self.damping == Damping::Fire {
-                // FIRE 2.0: the power of the current force on the current velocity.
-                let power: f64 = ev.r().iter().zip(&self.v).map(|(r, v)| r * v).sum();
-                let f = &mut self.fire;
-                f.steps += 1;
-                if power > 0.0 {
-                    f.positive += 1;
-                    if f.positive > fire::DELAY {
-                        f.dt = (f.dt * fire::INC).min(fire::DT_MAX);
-                        f.alpha *= fire::F_ALPHA;
-                    }
-                } else {
-                    f.positive = 0;
-                    let dt = f.dt;
-                    if f.steps > fire::DELAY {
-                        f.dt = (f.dt * fire::DEC).max(fire::DT_MIN);
-                        f.alpha = fire::ALPHA0;
-                    }
-                    // Half a step back, then from rest.
-                    state.apply_increment(ev.model(), &self.v, -0.5 * dt);
-                    self.v.fill(0.0);
-                    residual = Self::residual(ev, state, exec);
-                }
-            }
-            let c = match self.damping {
-                Damping::Kinetic | Damping::Fire => 0.0,
-                Damping::Adaptive => self.adaptive_damping(ev.model(), ev.q_nodal()),
-            };
-            // Central-difference velocity update (Δt = 1).
-            let (a, b) = ((2.0 - c) / (2.0 + c), 2.0 / (2.0 + c));
-            let r = ev.r();
-            if self.damping == Damping::Fire {
-                self.v_prev.copy_from_slice(&self.v);
-                // Semi-implicit Euler, then the mixing (norms in the M metric).
-                let dt = self.fire.dt;
-                let (mut vv, mut aa) = (0.0, 0.0);
-                for i in 0..self.v.len() {
-                    self.v[i] += dt * r[i] / self.mass[i];
-                    vv += self.mass[i] * self.v[i] * self.v[i];
-                    aa += r[i] * r[i] / self.mass[i];
-                }
-                if aa > 0.0 {
-                    let (keep, mix) = (1.0 - self.fire.alpha, self.fire.alpha * (vv / aa).sqrt());
-                    for i in 0..self.v.len() {
-                        self.v[i] = keep * self.v[i] + mix * r[i] / self.mass[i];
-                    }
-                }
-            }
-            let ke = if self.damping == Damping::Fire {
-                self.kinetic_energy()
-            } else {
-                central_difference(&mut self.v, &mut self.v_prev, r, &self.mass, a, b, ev.workers())
-            };
-            taken += 1;
-            self.steps_since_mass += 1;
-            let model = ev.model();
-            if self.damping == Damping::Kinetic && ke < self.kinetic[1] {
-                // Kinetic-energy peak passed: back to the peak, start again from rest.
-                self.restart_from_peak(model, state, ke);
-                residual = Self::residual(ev, state, exec);
-                // Barnes' restart: the first half step from rest, v^{½} = ½ M⁻¹ r.
-                let r = ev.r();
-                for i in 0..self.v.len() {
-                    self.v[i] = 0.5 * r[i] / self.mass[i];
-                }
-                self.kinetic = [0.0, self.kinetic_energy()];
-            } else {
-                self.kinetic = [self.kinetic[1], ke];
-                if self.damping == Damping::Adaptive {
-                    crate::assembly::gather_free(model, ev.q_nodal(), &mut self.q_prev);
-                    self.have_q_prev = true;
-                }
-            }
-            let finite;
-            if self.damping == Damping::Fire {
-                let dt = self.fire.dt;
-                for (d, v) in self.du.iter_mut().zip(&self.v) {
-                    *d = dt * v;
-                }
-                (displacement, finite) = ev.advance(state, &self.du, None);
-            } else {
-                // The accumulated displacement is read only by the adaptive damping.
-                let acc = if self.damping == Damping::Adaptive { Some(&mut self.u_acc[..]) } else { None };
-                (displacement, finite) = ev.advance(state, &self.v, acc);
-            }
-            if !finite {
-                exec.dr_step(f64::NAN, displacement, self.kinetic_energy(), state);
-                exec.report.residual = f64::NAN;
-                return DrExit::Diverged;
-            }
-            let prev_residual = residual;
-            residual = Self::residual(ev, state, exec);
-            // kinetic[1] is ½ vᵀMv of the velocities just used, summed by their update (no
-            // second pass over v and M).
-            exec.dr_step(prev_residual, displacement, self.kinetic[1], state);
+        self.residual = Self::residual(ev, state, report);
+        self.displacement = f64::INFINITY;
+        self.taken = 0;
+        None
+    }
+
+    /// One step (module note), or the end of the phase.
+    fn next(&mut self, ev: &mut Counted<P>, state: &mut State, report: &mut SolveReport) -> Next<DrExit> {
+        report.residual = self.residual;
+        report.displacement = self.displacement;
+        if !self.residual.is_finite() {
+            return Next::Done(DrExit::Diverged);
         }
+        let (tol, taken) = (self.tol, self.taken);
+        // Met at the start only when already in equilibrium (no motion needed).
+        if self.residual <= tol.r_tol && (self.displacement <= tol.u_tol || (taken == 0 && self.residual == 0.0)) {
+            return Next::Done(DrExit::Met);
+        }
+        if taken >= self.phase_steps {
+            return Next::Done(DrExit::PhaseLimit);
+        }
+        if self.steps_since_mass >= self.mass_settings.rebuild_interval {
+            self.rebuild_mass(ev, state);
+            self.residual = Self::residual(ev, state, report);
+        }
+        if self.damping == Damping::Fire {
+            self.fire_power(ev, state, report);
+        }
+        let ke = self.update_velocity(ev);
+        self.taken += 1;
+        self.steps_since_mass += 1;
+        if self.damping == Damping::Kinetic && ke < self.kinetic[1] {
+            // Kinetic-energy peak passed: back to the peak, start again from rest.
+            self.restart_from_peak(ev.model(), state, ke);
+            self.residual = Self::residual(ev, state, report);
+            // Barnes' restart: the first half step from rest, v^{½} = ½ M⁻¹ r.
+            let r = ev.r();
+            for i in 0..self.v.len() {
+                self.v[i] = 0.5 * r[i] / self.mass[i];
+            }
+            self.kinetic = [0.0, self.kinetic_energy()];
+        } else {
+            self.kinetic = [self.kinetic[1], ke];
+            if self.damping == Damping::Adaptive {
+                crate::assembly::gather_free(ev.model(), ev.q_nodal(), &mut self.q_prev);
+                self.have_q_prev = true;
+            }
+        }
+        let finite;
+        (self.displacement, finite) = self.advance(ev, state);
+        if !finite {
+            let step = Step {
+                kind: Iteration::DrStep,
+                residual: f64::NAN,
+                displacement: self.displacement,
+                kinetic_energy: self.kinetic_energy(),
+            };
+            report.residual = f64::NAN;
+            return Next::Step(step, Some(DrExit::Diverged));
+        }
+        let prev_residual = self.residual;
+        self.residual = Self::residual(ev, state, report);
+        // kinetic[1] is ½ vᵀMv of the velocities just used, summed by their update (no second
+        // pass over v and M).
+        Next::Step(
+            Step {
+                kind: Iteration::DrStep,
+                residual: prev_residual,
+                displacement: self.displacement,
+                kinetic_energy: self.kinetic[1],
+            },
+            None,
+        )
+    }
+}
+
+impl DynamicRelaxation {
+    /// FIRE 2.0: the power of the current force on the current velocity sets Δt and α; a
+    /// non-positive power goes half a step back and restarts from rest.
+    fn fire_power<P: Problem>(&mut self, ev: &mut Counted<P>, state: &mut State, report: &mut SolveReport) {
+        let power: f64 = ev.r().iter().zip(&self.v).map(|(r, v)| r * v).sum();
+        let f = &mut self.fire;
+        f.steps += 1;
+        if power > 0.0 {
+            f.positive += 1;
+            if f.positive > fire::DELAY {
+                f.dt = (f.dt * fire::INC).min(fire::DT_MAX);
+                f.alpha *= fire::F_ALPHA;
+            }
+        } else {
+            f.positive = 0;
+            let dt = f.dt;
+            if f.steps > fire::DELAY {
+                f.dt = (f.dt * fire::DEC).max(fire::DT_MIN);
+                f.alpha = fire::ALPHA0;
+            }
+            // Half a step back, then from rest.
+            state.apply_increment(ev.model(), &self.v, -0.5 * dt);
+            self.v.fill(0.0);
+            self.residual = Self::residual(ev, state, report);
+        }
+    }
+
+    /// The velocity update: central differences with the damping c (Δt = 1), or FIRE's
+    /// semi-implicit Euler and mixing; returns the new kinetic energy ½ vᵀMv.
+    fn update_velocity<P: Problem>(&mut self, ev: &Counted<P>) -> f64 {
+        let c = match self.damping {
+            Damping::Kinetic | Damping::Fire => 0.0,
+            Damping::Adaptive => self.adaptive_damping(ev.model(), ev.q_nodal()),
+        };
+        let (a, b) = ((2.0 - c) / (2.0 + c), 2.0 / (2.0 + c));
+        let r = ev.r();
+        if self.damping != Damping::Fire {
+            return central_difference(&mut self.v, &mut self.v_prev, r, &self.mass, a, b, ev.workers());
+        }
+        self.v_prev.copy_from_slice(&self.v);
+        // Semi-implicit Euler, then the mixing (norms in the M metric).
+        let dt = self.fire.dt;
+        let (mut vv, mut aa) = (0.0, 0.0);
+        for i in 0..self.v.len() {
+            self.v[i] += dt * r[i] / self.mass[i];
+            vv += self.mass[i] * self.v[i] * self.v[i];
+            aa += r[i] * r[i] / self.mass[i];
+        }
+        if aa > 0.0 {
+            let (keep, mix) = (1.0 - self.fire.alpha, self.fire.alpha * (vv / aa).sqrt());
+            for i in 0..self.v.len() {
+                self.v[i] = keep * self.v[i] + mix * r[i] / self.mass[i];
+            }
+        }
+        self.kinetic_energy()
+    }
+
+    /// u ← u ⊕ Δt v; returns U of the step and whether the state is finite.
+    fn advance<P: Problem>(&mut self, ev: &Counted<P>, state: &mut State) -> (f64, bool) {
+        if self.damping == Damping::Fire {
+            let dt = self.fire.dt;
+            for (d, v) in self.du.iter_mut().zip(&self.v) {
+                *d = dt * v;
+            }
+            return ev.advance(state, &self.du, None);
+        }
+        // The accumulated displacement is read only by the adaptive damping.
+        let acc = if self.damping == Damping::Adaptive { Some(&mut self.u_acc[..]) } else { None };
+        ev.advance(state, &self.v, acc)
     }
 
     /// Undo the overshoot past the kinetic-energy peak. With E₀, E₁, E₂ the energies at

@@ -1,33 +1,55 @@
-//! The loop owner of a solve (style: argmin's executor): the step budget, the wall-clock
-//! limit, the sampled history and the recorded switches live here, so every method gets them
-//! the same way. Methods call `dr_step` / `nr_iteration` after each step and `check` before it.
+//! The loop owner of a solve (style: argmin's executor): it runs a [`Solver`], checks every
+//! budget before each of its iterations (`max_steps`, `max_wall_s`), books each iteration
+//! under its kind, samples the history, keeps the snapshots and calls the progress observer.
+//! Methods only propose iterates (`Solver::next`) and fill the report's measures.
 
-use super::report::{HistoryRow, Phase, SolveReport, Switch, SwitchReason};
-use super::settings::Budget;
+use super::iteration::{Next, Solver, Step, Stop};
+use super::problem::{Counted, Problem};
+use super::report::{HistoryRow, Iteration, Phase, SolveReport, SwitchReason};
 use crate::model::state::State;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
-/// A budget that ends the solve.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Stop {
-    /// `max_steps` DR steps have been taken.
-    StepBudget,
-    /// `max_wall_s` has passed.
-    WallClock,
+/// Budgets that end a solve (the executor checks them before every iteration).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Budget {
+    /// DR steps, all DR phases together (DR methods and the hybrid), or descent iterations
+    /// (`lbfgs`, `ptc`, `trust_region`).
+    pub max_steps: usize,
+    /// Newton iterations per Newton phase (the hybrid) or per load step (plain Newton).
+    pub max_iterations: usize,
+    /// Wall-clock limit of the whole solve, s (∞: none).
+    pub max_wall_s: f64,
 }
 
-impl From<Stop> for super::report::Outcome {
-    fn from(stop: Stop) -> Self {
-        match stop {
-            Stop::StepBudget => super::report::Outcome::StepBudget,
-            Stop::WallClock => super::report::Outcome::WallClock,
-        }
+impl Default for Budget {
+    fn default() -> Self {
+        Budget { max_steps: 2_000_000, max_iterations: 30, max_wall_s: f64::INFINITY }
     }
 }
 
-/// Budgets, history and switches of one solve, and the report they fill.
-#[derive(Debug)]
-pub struct Executor {
+/// Where a solve stands, for a heartbeat on a terminal.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Progress {
+    /// Seconds since the solve started.
+    pub elapsed_s: f64,
+    /// The kind of the iteration last taken.
+    pub iteration: Iteration,
+    /// Iterations of that kind so far.
+    pub count: usize,
+    /// Last residual measure R.
+    pub residual: f64,
+    /// Last strain energy, N·mm (= mJ).
+    pub strain_energy: f64,
+}
+
+/// Sees a solve's progress every `Executor::with_observer` interval.
+pub trait Observer {
+    /// The solve has gone on for another interval.
+    fn heartbeat(&mut self, progress: &Progress);
+}
+
+/// Budgets, counts, history, snapshots and switches of one solve, and the report they fill.
+pub struct Executor<'o> {
     /// The report being filled.
     pub report: SolveReport,
     max_steps: usize,
@@ -36,15 +58,21 @@ pub struct Executor {
     /// Keep the state every this many steps (0: never; `[output] vtu_stride`).
     snapshot_every: usize,
     started: Instant,
+    observer: Option<(&'o mut dyn Observer, Duration, Instant)>,
 }
 
-impl Executor {
+impl std::fmt::Debug for Executor<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Executor").field("report", &self.report).field("max_steps", &self.max_steps).finish_non_exhaustive()
+    }
+}
+
+impl<'o> Executor<'o> {
     /// Start the clock; `history_stride` samples the DR steps of the history.
-    pub fn new(budget: &Budget, history_stride: usize) -> Executor {
+    pub fn new(budget: &Budget, history_stride: usize) -> Executor<'o> {
         let started = Instant::now();
         // A limit too large for `Instant` is no limit.
-        let deadline =
-            std::time::Duration::try_from_secs_f64(budget.max_wall_s).ok().and_then(|d| started.checked_add(d));
+        let deadline = Duration::try_from_secs_f64(budget.max_wall_s).ok().and_then(|d| started.checked_add(d));
         Executor {
             report: SolveReport::new(),
             max_steps: budget.max_steps,
@@ -52,25 +80,50 @@ impl Executor {
             sample_every: history_stride.max(1),
             snapshot_every: 0,
             started,
+            observer: None,
         }
     }
 
-    /// Keep a copy of the state every `stride` steps (DR steps and Newton iterations counted
-    /// together) in the report's `snapshots`; 0 keeps none.
-    pub fn with_snapshots(mut self, stride: usize) -> Executor {
+    /// Keep a copy of the state every `stride` steps (every kind counted together) in the
+    /// report's `snapshots`; 0 keeps none.
+    pub fn with_snapshots(mut self, stride: usize) -> Executor<'o> {
         self.snapshot_every = stride;
         self
     }
 
-    fn snapshot(&mut self, state: &State) {
-        if self.snapshot_every > 0 && self.step().is_multiple_of(self.snapshot_every) {
-            self.report.snapshots.push((self.step(), state.clone()));
+    /// Call `observer` after an iteration whenever `every` has passed since its last call.
+    pub fn with_observer(mut self, observer: &'o mut dyn Observer, every: Duration) -> Executor<'o> {
+        self.observer = Some((observer, every, Instant::now()));
+        self
+    }
+
+    /// Run `solver` from `state` until it ends or a budget ends it.
+    pub fn run<P: Problem, S: Solver<P>>(&mut self, solver: &mut S, ev: &mut Counted<P>, state: &mut State) -> S::End {
+        if let Some(end) = solver.init(ev, state, &mut self.report) {
+            return end;
+        }
+        loop {
+            if let Err(stop) = self.check(solver.iteration()) {
+                return stop.into();
+            }
+            match solver.next(ev, state, &mut self.report) {
+                Next::Working => {}
+                Next::Step(step, then) => {
+                    self.book(step, state);
+                    if let Some(end) = then {
+                        return end;
+                    }
+                }
+                Next::Done(end) => return end,
+            }
         }
     }
 
-    /// Whether another DR step may be taken.
-    pub fn check_dr(&self) -> Result<(), Stop> {
-        if self.report.dr_steps >= self.max_steps {
+    /// Whether another iteration of `kind` may be taken: `max_steps` bounds the DR steps and
+    /// the descent iterations (a Newton phase is bounded by its own cap, `nr_max_iter`), and
+    /// `max_wall_s` every iteration.
+    pub fn check(&self, kind: Iteration) -> Result<(), Stop> {
+        if kind != Iteration::NewtonIteration && self.count(kind) >= self.max_steps {
             return Err(Stop::StepBudget);
         }
         self.check_clock()
@@ -84,44 +137,77 @@ impl Executor {
         }
     }
 
-    /// The running step count over both phases.
-    pub fn step(&self) -> usize {
-        self.report.dr_steps + self.report.nr_iterations
-    }
-
-    /// Count a DR step that led to `state`; record it when it falls on the history stride.
-    pub fn dr_step(&mut self, residual: f64, displacement: f64, kinetic_energy: f64, state: &State) {
-        self.report.dr_steps += 1;
-        if self.report.dr_steps.is_multiple_of(self.sample_every) {
-            self.report.history.push(HistoryRow {
-                step: self.step(),
-                phase: Phase::Dr,
-                residual,
-                displacement,
-                kinetic_energy,
-            });
+    /// Iterations of a kind so far.
+    pub fn count(&self, kind: Iteration) -> usize {
+        match kind {
+            Iteration::DrStep => self.report.dr_steps,
+            Iteration::NewtonIteration => self.report.nr_iterations,
+            Iteration::DescentIteration => self.report.descent_iterations,
         }
-        self.snapshot(state);
     }
 
-    /// Count and record a Newton iteration that led to `state`.
-    pub fn nr_iteration(&mut self, residual: f64, displacement: f64, state: &State) {
-        self.report.nr_iterations += 1;
-        self.report.displacement = displacement;
-        self.report.history.push(HistoryRow {
-            step: self.step(),
-            phase: Phase::Nr,
-            residual,
-            displacement,
-            kinetic_energy: 0.0,
-        });
-        self.snapshot(state);
+    /// The running step count over every kind.
+    pub fn step(&self) -> usize {
+        self.report.steps()
+    }
+
+    /// Book an iteration that led to `state`: its count, its history row (DR steps on the
+    /// history stride, every other iteration), its snapshot, and the heartbeat.
+    pub fn book(&mut self, step: Step, state: &State) {
+        let sampled = match step.kind {
+            Iteration::DrStep => {
+                self.report.dr_steps += 1;
+                self.report.dr_steps.is_multiple_of(self.sample_every)
+            }
+            Iteration::NewtonIteration => {
+                self.report.nr_iterations += 1;
+                true
+            }
+            Iteration::DescentIteration => {
+                self.report.descent_iterations += 1;
+                true
+            }
+        };
+        if step.kind != Iteration::DrStep {
+            self.report.displacement = step.displacement;
+        }
+        if sampled {
+            let row = HistoryRow {
+                step: self.step(),
+                phase: step.kind,
+                residual: step.residual,
+                displacement: step.displacement,
+                kinetic_energy: step.kinetic_energy,
+            };
+            self.report.history.push(row);
+        }
+        if self.snapshot_every > 0 && self.step().is_multiple_of(self.snapshot_every) {
+            self.report.snapshots.push((self.step(), state.clone()));
+        }
+        self.heartbeat(step.kind);
+    }
+
+    fn heartbeat(&mut self, kind: Iteration) {
+        let due = matches!(&self.observer, Some((_, every, last)) if last.elapsed() >= *every);
+        if !due {
+            return;
+        }
+        let progress = Progress {
+            elapsed_s: self.elapsed_s(),
+            iteration: kind,
+            count: self.count(kind),
+            residual: self.report.residual,
+            strain_energy: self.report.strain_energy,
+        };
+        if let Some((observer, _, last)) = &mut self.observer {
+            observer.heartbeat(&progress);
+            *last = Instant::now();
+        }
     }
 
     /// Record a phase switch of the hybrid (the tolerances in force after it).
     pub fn switch(&mut self, to: Phase, reason: SwitchReason, r_tol: f64, u_tol: f64) {
-        let step = self.step();
-        self.report.switches.push(Switch { step, to, reason, r_tol, u_tol });
+        self.report.switch(to, reason, r_tol, u_tol);
     }
 
     /// Seconds since the solve started.

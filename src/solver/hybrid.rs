@@ -7,10 +7,10 @@
 //!    resumes from the configuration (and velocities) at which Newton started.
 //! 5. Repeat. Every switch is recorded.
 //!
-//! Composed, not copied: the DR phases are any [`Relaxation`] (kinetic DR in the paper), the
-//! Newton phases are `newton::phase`, the one Newton loop of the crate, with the hybrid's rules,
-//! or (`NewtonPhase::TrustRegion`, issue 10, item 4) `trust_region::phase`, the iteration of
-//! method `trust_region`. Its steps lower Π and leave saddles along negative curvature, so step
+//! Composed through the `Solver` trait, not copied: the DR phases are any [`Relaxation`]
+//! (kinetic DR in the paper), the Newton phases are `newton::Phase`, the one Newton iteration of
+//! the crate, with the hybrid's rules, or (`NewtonPhase::TrustRegion`, issue 10, item 4)
+//! `trust_region::Phase`, the iteration of method `trust_region`. Its steps lower Π and leave saddles along negative curvature, so step
 //! 4's det K rule, which guards Newton against heading for an unstable branch, does not apply:
 //! it goes back to DR on the iteration cap, a failure, or a saddle no step leaves.
 //!
@@ -35,9 +35,10 @@
 //! Newton phases never fail this way (the sheared sheet) are unchanged.
 
 use super::dr::{DrExit, MassSettings, Relaxation, Tolerances};
-use super::executor::Executor;
-use super::newton::{phase, PhaseEnd, PhaseRules};
+use super::iteration::{Next, Solver};
+use super::newton::{self, PhaseEnd, PhaseRules};
 use super::problem::{Counted, Problem};
+use super::report::{Iteration, SolveReport};
 use super::report::{Outcome, Phase, SwitchReason};
 use super::settings::{HybridSettings, NewtonPhase, NewtonStart, UnstablePolicy};
 use super::trust_region;
@@ -50,106 +51,246 @@ pub fn tightened(tol: Tolerances, alpha: f64, beta: f64) -> Tolerances {
     Tolerances { r_tol: alpha * tol.r_tol, u_tol: beta * tol.u_tol }
 }
 
-/// Run the hybrid from `state`: any relaxation `relaxation` for the DR phases, Newton phases
-/// as `settings.newton` and `settings.step` say, to the final tolerances `r_tol`, `u_tol`;
-/// `max_iterations` caps each Newton phase. The stability gate is checked every
-/// `mass.rebuild_interval` DR steps; the trust region's norm is M with `mass.safety`. The
-/// outcome, the final inertia (when it converged through Newton) and every switch go into the
-/// executor's report.
-#[allow(clippy::too_many_arguments)]
-pub fn solve<P: Problem, R: Relaxation>(
-    ev: &mut Counted<P>,
-    relaxation: &mut R,
-    settings: &HybridSettings,
+/// The hybrid's Newton phase: the paper's Newton, or the trust region's iteration.
+#[derive(Clone, Debug)]
+enum NewtonStage {
+    Newton(newton::Phase),
+    TrustRegion(trust_region::Phase),
+}
+
+impl NewtonStage {
+    fn next<P: Problem>(&mut self, ev: &mut Counted<P>, state: &mut State, report: &mut SolveReport) -> Next<PhaseEnd> {
+        match self {
+            NewtonStage::Newton(p) => p.next(ev, state, report),
+            NewtonStage::TrustRegion(p) => p.next(ev, state, report),
+        }
+    }
+}
+
+/// Where the hybrid is.
+#[derive(Clone, Debug)]
+enum Stage {
+    /// DR towards the current tolerances.
+    Relax,
+    /// DR for `mass.rebuild_interval` steps after a stability-gate check found K indefinite.
+    FreeRun,
+    /// A Newton phase, and where DR resumes if it fails (paper step 4; None for a trust-region
+    /// phase, after which DR goes on from the phase's last state).
+    Newton(NewtonStage, Option<(State, Vec<f64>)>),
+}
+
+/// The hybrid: a relaxation `R` for the DR phases and Newton phases as `settings.newton` and
+/// `settings.step` say, to the final tolerances; `max_iterations` caps each Newton phase, the
+/// stability gate is checked every `mass.rebuild_interval` DR steps, the trust region's norm is
+/// M with `mass.safety`. Its outcome, the final inertia (when it converged through Newton) and
+/// every switch go into the executor's report.
+pub struct Hybrid<R> {
+    relaxation: R,
+    settings: HybridSettings,
     final_tol: Tolerances,
     max_iterations: usize,
-    mass: &MassSettings,
-    state: &mut State,
-    exec: &mut Executor,
-) {
-    let mut tol = Tolerances { r_tol: settings.r_tol_initial, u_tol: settings.u_tol_initial };
-    let mut gate_open = false;
-    let gate_interval = mass.rebuild_interval.max(1);
-    loop {
-        match relaxation.relax(ev, state, tol, usize::MAX, exec) {
-            DrExit::Met => {}
-            DrExit::PhaseLimit => unreachable!("an unlimited phase"),
-            DrExit::Stopped(stop) => return exec.report.outcome = stop.into(),
-            DrExit::Diverged => return exec.report.outcome = Outcome::Diverged,
+    mass: MassSettings,
+    tol: Tolerances,
+    gate_open: bool,
+    stage: Stage,
+    /// The end of a Newton phase that came with its last iteration, handled at the next call.
+    pending: Option<PhaseEnd>,
+}
+
+impl<R> Hybrid<R> {
+    /// The hybrid of `relaxation` with these rules.
+    pub fn new(
+        relaxation: R,
+        settings: HybridSettings,
+        final_tol: Tolerances,
+        max_iterations: usize,
+        mass: MassSettings,
+    ) -> Hybrid<R> {
+        let tol = Tolerances { r_tol: settings.r_tol_initial, u_tol: settings.u_tol_initial };
+        Hybrid {
+            relaxation,
+            settings,
+            final_tol,
+            max_iterations,
+            mass,
+            tol,
+            gate_open: false,
+            stage: Stage::Relax,
+            pending: None,
         }
-        if exec.report.residual <= final_tol.r_tol {
-            // DR alone reached the final tolerance (tolerances tightened that far).
-            return exec.report.outcome = Outcome::Converged;
-        }
-        if gate_open && tol.r_tol > final_tol.r_tol {
-            // Stability gate (see the module note): Newton only from a DR state whose tangent
-            // is positive definite; otherwise `gate_interval` more DR steps, then check again.
-            exec.report.gate_checks += 1;
-            let a = ev.tangent(state);
-            let definite = a.is_finite() && matches!(ev.factorize(), Ok(i) if i.negative == 0);
-            if !definite {
-                let free_run = Tolerances { r_tol: 0.0, u_tol: 0.0 };
-                match relaxation.relax(ev, state, free_run, gate_interval, exec) {
-                    DrExit::Diverged => return exec.report.outcome = Outcome::Diverged,
-                    DrExit::Stopped(stop) => return exec.report.outcome = stop.into(),
-                    DrExit::Met | DrExit::PhaseLimit => {}
-                }
-                continue;
-            }
-        }
-        exec.switch(Phase::Nr, SwitchReason::TolerancesMet, tol.r_tol, tol.u_tol);
-        // Where DR resumes after a Newton phase that fails (paper step 4); a trust-region
-        // phase's own last state instead (below).
-        let restart = (settings.newton == NewtonPhase::Newton).then(|| (state.clone(), relaxation.velocity().to_vec()));
-        let reject_unstable = settings.unstable == UnstablePolicy::Reject && tol.r_tol > final_tol.r_tol;
-        let end = match settings.newton {
+    }
+
+    /// The Newton phase the rules ask for, from a state that met DR's tolerances.
+    fn newton_stage(&self, reject_unstable: bool) -> NewtonStage {
+        let (final_tol, max_iterations) = (self.final_tol, self.max_iterations);
+        match self.settings.newton {
             NewtonPhase::Newton => {
                 let rules = PhaseRules {
                     r_tol: final_tol.r_tol,
                     max_iterations,
                     leave_on_sign_change: true,
                     reject_unstable,
-                    step: settings.step,
+                    step: self.settings.step,
                 };
-                phase(ev, state, &rules, exec)
+                NewtonStage::Newton(newton::Phase::new(rules))
             }
             NewtonPhase::TrustRegion => {
-                // From a state that met DR's tolerances: Newton's step first (σ = 0), the
-                // ratio test then sizes the region.
+                // Newton's step first (σ = 0), the ratio test then sizes the region.
                 let rules = trust_region::PhaseRules {
                     r_tol: final_tol.r_tol,
                     max_iterations,
                     reject_unstable,
                     initial_shift: 0.0,
-                    mass_safety: mass.safety,
+                    mass_safety: self.mass.safety,
                 };
-                trust_region::phase(ev, state, &rules, exec)
+                NewtonStage::TrustRegion(trust_region::Phase::new(rules, Iteration::NewtonIteration))
             }
-        };
+        }
+    }
+}
+
+impl<R> Hybrid<R> {
+    /// Start a DR phase towards `tol` of at most `steps` steps.
+    fn relax<P: Problem>(
+        &mut self,
+        stage: Stage,
+        tol: Tolerances,
+        steps: usize,
+        ev: &mut Counted<P>,
+        state: &mut State,
+        report: &mut SolveReport,
+    ) where
+        R: Relaxation<P>,
+    {
+        self.relaxation.phase(tol, steps);
+        self.relaxation.init(ev, state, report);
+        self.stage = stage;
+    }
+
+    /// DR met the tolerances: done if they are the final ones, else the stability gate (see the
+    /// module note), else a Newton phase.
+    fn after_relax<P: Problem>(
+        &mut self,
+        ev: &mut Counted<P>,
+        state: &mut State,
+        report: &mut SolveReport,
+    ) -> Next<Outcome>
+    where
+        R: Relaxation<P>,
+    {
+        if report.residual <= self.final_tol.r_tol {
+            // DR alone reached the final tolerance (tolerances tightened that far).
+            return Next::Done(Outcome::Converged);
+        }
+        if self.gate_open && self.tol.r_tol > self.final_tol.r_tol {
+            // Newton only from a DR state whose tangent is positive definite; otherwise
+            // `rebuild_interval` more DR steps, then check again.
+            report.gate_checks += 1;
+            let a = ev.tangent(state);
+            let definite = a.is_finite() && matches!(ev.factorize(), Ok(i) if i.negative == 0);
+            if !definite {
+                let free_run = Tolerances { r_tol: 0.0, u_tol: 0.0 };
+                self.relax(Stage::FreeRun, free_run, self.mass.rebuild_interval.max(1), ev, state, report);
+                return Next::Working;
+            }
+        }
+        report.switch(Phase::Nr, SwitchReason::TolerancesMet, self.tol.r_tol, self.tol.u_tol);
+        let restart =
+            (self.settings.newton == NewtonPhase::Newton).then(|| (state.clone(), self.relaxation.velocity().to_vec()));
+        let reject_unstable = self.settings.unstable == UnstablePolicy::Reject && self.tol.r_tol > self.final_tol.r_tol;
+        let mut stage = self.newton_stage(reject_unstable);
+        if let NewtonStage::TrustRegion(p) = &mut stage {
+            p.init(ev, state, report);
+        }
+        self.stage = Stage::Newton(stage, restart);
+        Next::Working
+    }
+
+    /// A Newton phase ended: converged, stopped, or back to DR with tightened tolerances.
+    fn after_newton<P: Problem>(
+        &mut self,
+        end: PhaseEnd,
+        ev: &mut Counted<P>,
+        state: &mut State,
+        report: &mut SolveReport,
+    ) -> Next<Outcome>
+    where
+        R: Relaxation<P>,
+    {
         let reason = match end {
             PhaseEnd::Converged(inertia) => {
-                exec.report.final_inertia = Some(inertia);
-                return exec.report.outcome = Outcome::Converged;
+                report.final_inertia = Some(inertia);
+                return Next::Done(Outcome::Converged);
             }
-            PhaseEnd::Stopped(stop) => return exec.report.outcome = stop.into(),
+            PhaseEnd::Stopped(stop) => return Next::Done(stop.into()),
             other => other.reason().expect("a phase that neither converged nor stopped left"),
         };
-        if settings.start == NewtonStart::StabilityGate
+        if self.settings.start == NewtonStart::StabilityGate
             && matches!(reason, SwitchReason::UnstableEquilibrium | SwitchReason::DetSignChange)
         {
-            gate_open = true;
+            self.gate_open = true;
         }
-        match restart {
-            Some((start, velocity)) => {
+        match std::mem::replace(&mut self.stage, Stage::Relax) {
+            Stage::Newton(_, Some((start, velocity))) => {
                 *state = start;
-                relaxation.set_velocity(&velocity);
+                self.relaxation.set_velocity(&velocity);
             }
             // Every step the trust region took lowered Π: DR goes on from its last state, at
             // rest (the velocities belonged to the configuration it left).
-            None => relaxation.set_velocity(&vec![0.0; relaxation.velocity().len()]),
+            _ => {
+                let rest = vec![0.0; self.relaxation.velocity().len()];
+                self.relaxation.set_velocity(&rest);
+            }
         }
-        tol = tightened(tol, settings.alpha, settings.beta);
-        exec.switch(Phase::Dr, reason, tol.r_tol, tol.u_tol);
+        self.tol = tightened(self.tol, self.settings.alpha, self.settings.beta);
+        report.switch(Phase::Dr, reason, self.tol.r_tol, self.tol.u_tol);
+        self.relax(Stage::Relax, self.tol, usize::MAX, ev, state, report);
+        Next::Working
+    }
+}
+
+impl<P: Problem, R: Relaxation<P>> Solver<P> for Hybrid<R> {
+    type End = Outcome;
+
+    fn iteration(&self) -> Iteration {
+        match self.stage {
+            Stage::Newton(..) => Iteration::NewtonIteration,
+            Stage::Relax | Stage::FreeRun => Iteration::DrStep,
+        }
+    }
+
+    fn init(&mut self, ev: &mut Counted<P>, state: &mut State, report: &mut SolveReport) -> Option<Outcome> {
+        self.relax(Stage::Relax, self.tol, usize::MAX, ev, state, report);
+        None
+    }
+
+    fn next(&mut self, ev: &mut Counted<P>, state: &mut State, report: &mut SolveReport) -> Next<Outcome> {
+        if let Some(end) = self.pending.take() {
+            return self.after_newton(end, ev, state, report);
+        }
+        let free_run = matches!(self.stage, Stage::FreeRun);
+        if let Stage::Newton(stage, _) = &mut self.stage {
+            return match stage.next(ev, state, report) {
+                Next::Step(step, end) => {
+                    self.pending = end;
+                    Next::Step(step, None)
+                }
+                Next::Working => Next::Working,
+                Next::Done(end) => self.after_newton(end, ev, state, report),
+            };
+        }
+        match self.relaxation.next(ev, state, report) {
+            Next::Step(step, None) => Next::Step(step, None),
+            Next::Working => Next::Working,
+            Next::Step(step, Some(exit)) => Next::Step(step, Some(exit.into())),
+            Next::Done(DrExit::Met | DrExit::PhaseLimit) if free_run => {
+                self.relax(Stage::Relax, self.tol, usize::MAX, ev, state, report);
+                Next::Working
+            }
+            Next::Done(DrExit::Met) => self.after_relax(ev, state, report),
+            Next::Done(DrExit::PhaseLimit) => unreachable!("an unlimited phase"),
+            Next::Done(exit) => Next::Done(exit.into()),
+        }
     }
 }
 

@@ -1,17 +1,20 @@
 //! Solvers of the discrete equilibrium r(u) = λF − Q(u) = 0 on the free DOFs.
 //!
-//! One seam: every method takes a model, settings, a state and a load factor, and returns a
-//! [`SolveReport`]. Inside, a method evaluates the problem only through the case's one
-//! workspace ([`Counted`], which counts every evaluation), and takes its steps under one
-//! [`Executor`] (step budget, wall-clock limit, sampled history, switches). DR is a
-//! [`dr::Relaxation`]; every Newton iteration runs in `newton::phase`; the hybrid composes the
-//! two. Adding a method is one file and one arm of [`Method`] and [`solve`].
+//! One seam: every method is a [`Solver`] (`iteration`): it prepares itself and proposes one
+//! iterate per call, evaluating the problem only through the case's one workspace ([`Counted`],
+//! which counts every evaluation). One [`Executor`] owns the loop around it: the budgets
+//! (`max_steps`, `max_wall_s`), the counts by kind of iteration (DR steps, Newton iterations,
+//! descent iterations), the sampled history, the snapshots, the hybrid's switches and the
+//! progress heartbeat. DR is a [`dr::Relaxation`]; every Newton iteration is a
+//! `newton::Phase`; the hybrid composes the two through the trait. Adding a method is one file
+//! (its `Solver`) and one arm of [`Method`] and of [`solve_observed`].
 
 pub mod criteria;
 pub mod descent;
 pub mod dr;
 pub mod executor;
 pub mod hybrid;
+pub mod iteration;
 pub mod linear;
 pub mod newton;
 pub mod params;
@@ -22,19 +25,24 @@ pub mod report;
 pub mod settings;
 pub mod trust_region;
 
-pub use executor::{Executor, Stop};
+pub use executor::{Executor, Observer, Progress};
+pub use iteration::{Next, Solver, Step, Stop};
 pub use linear::{FactorError, Inertia, SparseLdlt};
 pub use newton::{Newton, NewtonReport, NewtonSettings};
 pub use problem::{Counted, Counts, Evaluation, Problem, Shell};
-pub use report::{HistoryRow, Outcome, Phase, SolveReport, Switch, SwitchReason};
+pub use report::{HistoryRow, Iteration, Outcome, Phase, SolveReport, Switch, SwitchReason};
 pub use settings::{
     Budget, HybridSettings, Method, NewtonPhase, NewtonStart, NewtonStep, PtcController, SolverSettings, UnstablePolicy,
 };
 
 use crate::model::state::State;
 use crate::model::Model;
-use dr::{Damping, DrExit, DynamicRelaxation, Relaxation, Tolerances};
-use newton::{phase, PhaseRules};
+use dr::{Damping, DynamicRelaxation, Relaxation, Tolerances};
+use hybrid::Hybrid;
+use newton::{LoadControl, PhaseRules};
+use ptc::Ptc;
+use quasi_newton::Lbfgs;
+use trust_region::TrustRegion;
 
 /// Why a solver could not be set up (non-convergence is not an error: see `Outcome`).
 #[derive(Debug, thiserror::Error)]
@@ -60,74 +68,59 @@ pub fn solve(
     state: &mut State,
     load_factor: f64,
 ) -> Result<SolveReport, SolverError> {
+    solve_observed(model, settings, state, load_factor, None)
+}
+
+/// `solve`, with an observer that the executor calls every `every` (a heartbeat on a terminal).
+pub fn solve_observed(
+    model: &Model,
+    settings: &SolverSettings,
+    state: &mut State,
+    load_factor: f64,
+    observer: Option<(&mut dyn Observer, std::time::Duration)>,
+) -> Result<SolveReport, SolverError> {
     let t0 = std::time::Instant::now();
     let shell = Shell::new(model, settings.threads)
         .map_err(|e| SolverError::Threads { threads: settings.threads, message: e.to_string() })?;
     let mut ev = Counted::new(shell, load_factor)?;
     let mut exec = Executor::new(&settings.budget, settings.history_stride).with_snapshots(settings.snapshot_stride);
-    let final_tol = Tolerances { r_tol: settings.r_tol, u_tol: settings.u_tol };
-    match settings.method {
-        Method::Hybrid => {
-            let mut dr = DynamicRelaxation::new(model, settings.hybrid.relaxation, settings.mass);
-            hybrid::solve(
-                &mut ev,
-                &mut dr,
-                &settings.hybrid,
-                final_tol,
-                settings.budget.max_iterations,
-                &settings.mass,
-                state,
-                &mut exec,
-            );
-        }
-        Method::Kinetic => relax(
-            &mut ev,
-            &mut DynamicRelaxation::new(model, Damping::Kinetic, settings.mass),
-            final_tol,
-            state,
-            &mut exec,
-        ),
-        Method::Adaptive => relax(
-            &mut ev,
-            &mut DynamicRelaxation::new(model, Damping::Adaptive, settings.mass),
-            final_tol,
-            state,
-            &mut exec,
-        ),
-        Method::Newton => load_control(settings, &mut ev, state, &mut exec),
-        Method::Fire => relax(
-            &mut ev,
-            &mut DynamicRelaxation::new(model, Damping::Fire, settings.mass),
-            final_tol,
-            state,
-            &mut exec,
-        ),
-        Method::Ptc => ptc::solve(
-            &mut ev,
-            settings.r_tol,
-            settings.mass.safety,
-            settings.budget.max_steps,
-            settings.ptc_controller,
-            state,
-            &mut exec,
-        ),
-        Method::Lbfgs => quasi_newton::solve(
-            &mut ev,
-            settings.r_tol,
-            settings.mass.safety,
-            settings.budget.max_steps,
-            state,
-            &mut exec,
-        ),
-        Method::TrustRegion => trust_region::solve(
-            &mut ev,
-            settings.r_tol,
-            settings.mass.safety,
-            settings.budget.max_steps,
-            state,
-            &mut exec,
-        ),
+    if let Some((observer, every)) = observer {
+        exec = exec.with_observer(observer, every);
     }
+    let final_tol = Tolerances { r_tol: settings.r_tol, u_tol: settings.u_tol };
+    let (ev_, state_) = (&mut ev, &mut *state);
+    let dr = |damping: Damping| {
+        let mut dr = DynamicRelaxation::new(model, damping, settings.mass);
+        Relaxation::<Shell>::phase(&mut dr, final_tol, usize::MAX);
+        dr
+    };
+    let outcome = match settings.method {
+        Method::Hybrid => {
+            let relaxation = DynamicRelaxation::new(model, settings.hybrid.relaxation, settings.mass);
+            let mut hybrid =
+                Hybrid::new(relaxation, settings.hybrid, final_tol, settings.budget.max_iterations, settings.mass);
+            exec.run(&mut hybrid, ev_, state_)
+        }
+        Method::Kinetic => exec.run(&mut dr(Damping::Kinetic), ev_, state_).into(),
+        Method::Adaptive => exec.run(&mut dr(Damping::Adaptive), ev_, state_).into(),
+        Method::Fire => exec.run(&mut dr(Damping::Fire), ev_, state_).into(),
+        Method::Newton => {
+            let rules = PhaseRules {
+                r_tol: settings.r_tol,
+                max_iterations: settings.budget.max_iterations,
+                leave_on_sign_change: false,
+                reject_unstable: false,
+                step: NewtonStep::Full,
+            };
+            exec.run(&mut LoadControl::new(rules, settings.load_steps), ev_, state_)
+        }
+        Method::Ptc => {
+            exec.run(&mut Ptc::new(settings.r_tol, settings.mass.safety, settings.ptc_controller), ev_, state_)
+        }
+        Method::Lbfgs => exec.run(&mut Lbfgs::new(settings.r_tol, settings.mass.safety), ev_, state_),
+        Method::TrustRegion => exec.run(&mut TrustRegion::new(settings.r_tol, settings.mass.safety), ev_, state_),
+    };
+    exec.report.outcome = outcome;
     if exec.report.converged() && exec.report.final_inertia.is_none() {
         let a = ev.tangent(state);
         exec.report.strain_energy = a.energy;
@@ -139,44 +132,4 @@ pub fn solve(
     report.factorizations = ev.counts.factorizations;
     report.wall_s = t0.elapsed().as_secs_f64();
     Ok(report)
-}
-
-/// A relaxation alone to the final tolerances.
-fn relax<P: Problem, R: Relaxation>(
-    ev: &mut Counted<P>,
-    relaxation: &mut R,
-    tol: Tolerances,
-    state: &mut State,
-    exec: &mut Executor,
-) {
-    exec.report.outcome = match relaxation.relax(ev, state, tol, usize::MAX, exec) {
-        DrExit::Met => Outcome::Converged,
-        DrExit::PhaseLimit => unreachable!("an unlimited phase"),
-        DrExit::Stopped(stop) => stop.into(),
-        DrExit::Diverged => Outcome::Diverged,
-    };
-}
-
-/// Plain Newton by load control: `load_steps` equal increments from the start state to λ, no
-/// cut-back; the first increment that fails ends the solve with its outcome.
-fn load_control<P: Problem>(settings: &SolverSettings, ev: &mut Counted<P>, state: &mut State, exec: &mut Executor) {
-    let load_factor = ev.load_factor();
-    let n = settings.load_steps.max(1);
-    let rules = PhaseRules {
-        r_tol: settings.r_tol,
-        max_iterations: settings.budget.max_iterations,
-        leave_on_sign_change: false,
-        reject_unstable: false,
-        step: NewtonStep::Full,
-    };
-    for i in 1..=n {
-        let lambda = load_factor * i as f64 / n as f64;
-        ev.set_load_factor(lambda);
-        state.apply_prescribed(ev.model(), lambda);
-        let end = phase(ev, state, &rules, exec);
-        exec.report.outcome = end.outcome();
-        if exec.report.outcome != Outcome::Converged {
-            return;
-        }
-    }
 }

@@ -1,14 +1,17 @@
 //! Full Newton–Raphson on K Δu = r with the sparse LDLᵀ of `linear` (design.md §3.2); the
 //! inertia of every factorization is recorded, its parity is the sign of det K (paper eq 11).
 //!
-//! One Newton iteration loop ([`phase`]) serves plain Newton (`solver::solve`, method
+//! One Newton iteration ([`Phase`], a `Solver`) serves plain Newton ([`LoadControl`], method
 //! `newton`), the hybrid's Newton phases and the [`Newton`] driver of the verification set;
 //! what differs between them is stated in [`PhaseRules`] and [`NewtonStep`].
 
-use super::executor::{Executor, Stop};
+use super::executor::Executor;
+use super::iteration::Stop;
+use super::iteration::{Next, Solver, Step};
 use super::linear::{FactorError, Inertia};
 use super::problem::{Counted, Problem, Shell};
-use super::report::{Outcome, Phase, SwitchReason};
+use super::report::{Iteration, SolveReport};
+use super::report::{Outcome, SwitchReason};
 use super::settings::{Budget, NewtonStep};
 use crate::model::state::State;
 use crate::model::Model;
@@ -84,40 +87,60 @@ impl PhaseEnd {
     }
 }
 
-/// One Newton phase from `state` at the workspace's load factor: tangent, LDLᵀ, the rules,
-/// then a step, until a rule ends it. Every iteration is recorded in the executor.
-pub fn phase<P: Problem>(ev: &mut Counted<P>, state: &mut State, rules: &PhaseRules, exec: &mut Executor) -> PhaseEnd {
-    let mut previous_sign: Option<i8> = None;
-    let mut iteration = 0;
-    loop {
-        if let Err(stop) = exec.check_clock() {
-            return PhaseEnd::Stopped(stop);
-        }
+impl From<Stop> for PhaseEnd {
+    fn from(stop: Stop) -> Self {
+        PhaseEnd::Stopped(stop)
+    }
+}
+
+/// One Newton phase at the workspace's load factor (prescribed DOFs already applied): each
+/// iteration is a tangent, its LDLᵀ, the rules, then a step, until a rule ends the phase.
+#[derive(Clone, Debug)]
+pub struct Phase {
+    rules: PhaseRules,
+    /// det K's sign at the last iteration (None: nothing to compare with).
+    previous_sign: Option<i8>,
+    /// Iterations taken in this phase.
+    iteration: usize,
+}
+
+impl Phase {
+    /// A phase under `rules`.
+    pub fn new(rules: PhaseRules) -> Phase {
+        Phase { rules, previous_sign: None, iteration: 0 }
+    }
+}
+
+impl<P: Problem> Solver<P> for Phase {
+    type End = PhaseEnd;
+
+    fn iteration(&self) -> Iteration {
+        Iteration::NewtonIteration
+    }
+
+    fn next(&mut self, ev: &mut Counted<P>, state: &mut State, report: &mut SolveReport) -> Next<PhaseEnd> {
+        let rules = &self.rules;
         let a = ev.tangent(state);
-        exec.report.residual = a.residual;
-        exec.report.strain_energy = a.energy;
+        report.residual = a.residual;
+        report.strain_energy = a.energy;
         if !a.is_finite() {
-            return PhaseEnd::Left(SwitchReason::Diverged);
+            return Next::Done(PhaseEnd::Left(SwitchReason::Diverged));
         }
         let inertia = match ev.factorize() {
             Ok(i) => i,
-            Err(e) => return PhaseEnd::FactorizationFailed(e),
+            Err(e) => return Next::Done(PhaseEnd::FactorizationFailed(e)),
         };
         if a.residual <= rules.r_tol {
             if rules.reject_unstable && inertia.negative > 0 {
-                return PhaseEnd::Left(SwitchReason::UnstableEquilibrium);
+                return Next::Done(PhaseEnd::Left(SwitchReason::UnstableEquilibrium));
             }
-            return PhaseEnd::Converged(inertia);
+            return Next::Done(PhaseEnd::Converged(inertia));
         }
-        if let Some(reason) = switching_rule(
-            iteration,
-            rules.max_iterations,
-            previous_sign.filter(|_| rules.leave_on_sign_change),
-            inertia.det_sign(),
-        ) {
-            return PhaseEnd::Left(reason);
+        let previous = self.previous_sign.filter(|_| rules.leave_on_sign_change);
+        if let Some(reason) = switching_rule(self.iteration, rules.max_iterations, previous, inertia.det_sign()) {
+            return Next::Done(PhaseEnd::Left(reason));
         }
-        previous_sign = Some(inertia.det_sign());
+        self.previous_sign = Some(inertia.det_sign());
         let u = match rules.step {
             NewtonStep::Full => {
                 ev.newton_increment();
@@ -125,13 +148,69 @@ pub fn phase<P: Problem>(ev: &mut Counted<P>, state: &mut State, rules: &PhaseRu
             }
             NewtonStep::EnergyLineSearch => match backtrack(ev, state, a.energy) {
                 Some(step) => step.displacement,
-                None => return PhaseEnd::Left(SwitchReason::LineSearchFailed),
+                None => return Next::Done(PhaseEnd::Left(SwitchReason::LineSearchFailed)),
             },
         };
-        iteration += 1;
-        exec.nr_iteration(a.residual, u, state);
-        if !state.is_finite() {
-            return PhaseEnd::Left(SwitchReason::Diverged);
+        self.iteration += 1;
+        let step =
+            Step { kind: Iteration::NewtonIteration, residual: a.residual, displacement: u, kinetic_energy: 0.0 };
+        let diverged = (!state.is_finite()).then_some(PhaseEnd::Left(SwitchReason::Diverged));
+        Next::Step(step, diverged)
+    }
+}
+
+/// Plain Newton by load control (method `newton`): `load_steps` equal increments from the
+/// start state to λ, each a Newton phase, no cut-back; the first increment that fails ends the
+/// solve with its outcome.
+#[derive(Clone, Debug)]
+pub struct LoadControl {
+    rules: PhaseRules,
+    load_factor: f64,
+    steps: usize,
+    /// The increment being solved (1-based) and its phase.
+    increment: usize,
+    phase: Phase,
+}
+
+impl LoadControl {
+    /// `load_steps` increments to the workspace's load factor, each under `rules`.
+    pub fn new(rules: PhaseRules, load_steps: usize) -> LoadControl {
+        LoadControl { rules, load_factor: f64::NAN, steps: load_steps.max(1), increment: 0, phase: Phase::new(rules) }
+    }
+
+    /// Start increment `i`: its load factor, its prescribed DOFs, a new phase.
+    fn begin<P: Problem>(&mut self, i: usize, ev: &mut Counted<P>, state: &mut State) {
+        self.increment = i;
+        let lambda = self.load_factor * i as f64 / self.steps as f64;
+        ev.set_load_factor(lambda);
+        state.apply_prescribed(ev.model(), lambda);
+        self.phase = Phase::new(self.rules);
+    }
+}
+
+impl<P: Problem> Solver<P> for LoadControl {
+    type End = Outcome;
+
+    fn iteration(&self) -> Iteration {
+        Iteration::NewtonIteration
+    }
+
+    fn init(&mut self, ev: &mut Counted<P>, state: &mut State, _: &mut SolveReport) -> Option<Outcome> {
+        self.load_factor = ev.load_factor();
+        self.begin(1, ev, state);
+        None
+    }
+
+    fn next(&mut self, ev: &mut Counted<P>, state: &mut State, report: &mut SolveReport) -> Next<Outcome> {
+        match self.phase.next(ev, state, report) {
+            Next::Step(step, end) => Next::Step(step, end.map(|e| e.outcome())),
+            Next::Working => Next::Working,
+            Next::Done(end) if end.outcome() != Outcome::Converged => Next::Done(end.outcome()),
+            Next::Done(_) if self.increment >= self.steps => Next::Done(Outcome::Converged),
+            Next::Done(_) => {
+                self.begin(self.increment + 1, ev, state);
+                Next::Working
+            }
         }
     }
 }
@@ -235,10 +314,14 @@ impl<'m> Newton<'m> {
             reject_unstable: false,
             step: NewtonStep::Full,
         };
-        let end = phase(&mut self.ev, state, &rules, &mut exec);
+        let end = exec.run(&mut Phase::new(rules), &mut self.ev, state);
         let r = exec.report;
-        let mut history: Vec<(f64, f64)> =
-            r.history.iter().filter(|h| h.phase == Phase::Nr).map(|h| (h.residual, h.displacement)).collect();
+        let mut history: Vec<(f64, f64)> = r
+            .history
+            .iter()
+            .filter(|h| h.phase == Iteration::NewtonIteration)
+            .map(|h| (h.residual, h.displacement))
+            .collect();
         history.push((r.residual, f64::NAN));
         NewtonReport {
             outcome: end.outcome(),

@@ -20,9 +20,10 @@
 //! `[solver] ptc_controller`; acceptance is the same for all three (README, PTC controllers).
 
 use super::descent::{definite, dot, settle, tangent_iteration, EndGame, MAX_REJECTIONS};
-use super::executor::Executor;
+use super::iteration::{Next, Solver, Step};
 use super::problem::{Counted, Problem};
 use super::report::Outcome;
+use super::report::{Iteration, SolveReport};
 use super::settings::PtcController;
 use crate::model::state::State;
 
@@ -32,117 +33,164 @@ pub(super) const INITIAL_STEP: f64 = 1.0;
 /// Largest Δτ: M/Δτ is then far below K's round-off, and the step is Newton's.
 pub(super) const MAX_STEP: f64 = 1e16;
 
-/// Run PTC from `state` to R ≤ r_tol; steps are counted as Newton iterations of the report
-/// (each one tangent and at least one factorization), bounded by `max_steps`.
-pub fn solve<P: Problem>(
-    ev: &mut Counted<P>,
+/// Method `ptc`: its steps are descent iterations (each one tangent and at least one
+/// factorization), bounded by the executor's `max_steps`.
+#[derive(Debug)]
+pub struct Ptc {
     r_tol: f64,
     mass_safety: f64,
-    max_steps: usize,
     controller: PtcController,
-    state: &mut State,
-    exec: &mut Executor,
-) {
-    state.apply_prescribed(ev.model(), ev.load_factor());
-    let mut dtau = INITIAL_STEP;
-    let mut mass = vec![0.0; ev.r().len()];
-    let mut rejections = 0;
-    let mut end = EndGame::default();
-    // ‖r‖ before the last accepted step (switched evolution relaxation).
-    let mut ser_old: Option<f64> = None;
-    loop {
-        let a = match tangent_iteration(ev, state, exec) {
-            Ok(a) => a,
-            Err(halt) => return exec.report.outcome = halt.outcome(),
+    dtau: f64,
+    mass: Vec<f64>,
+    rejections: usize,
+    end: EndGame,
+    /// ‖r‖ before the last accepted step (switched evolution relaxation).
+    ser_old: Option<f64>,
+}
+
+impl Ptc {
+    /// PTC to R ≤ r_tol, M with `mass_safety`, Δτ set by `controller`.
+    pub fn new(r_tol: f64, mass_safety: f64, controller: PtcController) -> Ptc {
+        Ptc {
+            r_tol,
+            mass_safety,
+            controller,
+            dtau: INITIAL_STEP,
+            mass: Vec::new(),
+            rejections: 0,
+            end: EndGame::default(),
+            ser_old: None,
+        }
+    }
+
+    /// Δτ after an accepted step whose ratio of actual to predicted decrease is ρ (module note).
+    fn grow(&mut self, rho: f64, r: &[f64]) {
+        let growth = match self.controller {
+            PtcController::Ratio => {
+                if rho > 0.75 {
+                    4.0
+                } else if rho > 0.25 {
+                    2.0
+                } else {
+                    1.0
+                }
+            }
+            PtcController::Doubling => 2.0,
+            // ×‖r_old‖/‖r_new‖ once the next step's tangent has given ‖r_new‖.
+            PtcController::Ser => {
+                self.ser_old = Some(norm(r));
+                1.0
+            }
         };
-        if let Some(old) = ser_old.take() {
+        self.dtau = (self.dtau * growth).min(MAX_STEP);
+    }
+
+    /// One shifted step from `state` (K and r of the state in the workspace): U of the step
+    /// when one is accepted, None when it is rejected (Δτ is then quartered by the caller).
+    fn try_step<P: Problem>(
+        &mut self,
+        ev: &mut Counted<P>,
+        state: &mut State,
+        r: &[f64],
+        residual: f64,
+        potential0: f64,
+    ) -> Option<f64> {
+        if !definite(ev, &self.mass, 1.0 / self.dtau) {
+            return None;
+        }
+        // r of the state, saved: trial evaluations overwrite the workspace's r.
+        let du = ev.solve_with(r).to_vec();
+        let rdu: f64 = r.iter().zip(&du).map(|(a, b)| a * b).sum();
+        let mdu: f64 = self.mass.iter().zip(&du).map(|(m, d)| m * d * d).sum::<f64>() / self.dtau;
+        let predicted = -0.5 * rdu - 0.5 * mdu;
+        let mut trial = state.clone();
+        let u = ev.apply_increment(&mut trial, 1.0);
+        let w = ev.energy(&trial);
+        let actual = ev.potential(&trial, w) - potential0;
+        let rho = if predicted < 0.0 { actual / predicted } else { -1.0 };
+        if actual.is_finite() && actual < 0.0 && rho > 0.0 && trial.is_finite() {
+            *state = trial;
+            self.grow(rho, r);
+            self.end.stepped(-actual);
+            return Some(u);
+        }
+        if actual.is_finite()
+            && actual.abs() <= 1e-14 * potential0.abs().max(f64::MIN_POSITIVE)
+            && residual <= 1e3 * self.r_tol
+        {
+            // At the round-off of Π near the solution a Newton-like step cannot show a
+            // decrease; take it if it is not an increase beyond round-off.
+            *state = trial;
+            self.end.stepped(-actual);
+            return Some(u);
+        }
+        None
+    }
+}
+
+impl<P: Problem> Solver<P> for Ptc {
+    type End = Outcome;
+
+    fn iteration(&self) -> Iteration {
+        Iteration::DescentIteration
+    }
+
+    fn init(&mut self, ev: &mut Counted<P>, state: &mut State, _: &mut SolveReport) -> Option<Outcome> {
+        state.apply_prescribed(ev.model(), ev.load_factor());
+        self.mass = vec![0.0; ev.r().len()];
+        None
+    }
+
+    /// One accepted step (after the rejected ones), or an escape from a saddle, or the end.
+    fn next(&mut self, ev: &mut Counted<P>, state: &mut State, report: &mut SolveReport) -> Next<Outcome> {
+        let a = match tangent_iteration(ev, state, report) {
+            Ok(a) => a,
+            Err(halt) => return Next::Done(halt.outcome()),
+        };
+        if let Some(old) = self.ser_old.take() {
             let new = norm(ev.r());
             if new > 0.0 && new.is_finite() {
-                dtau = (dtau * old / new).min(MAX_STEP);
+                self.dtau = (self.dtau * old / new).min(MAX_STEP);
             }
         }
         let potential0 = ev.potential(state, a.energy);
-        if end.due(a.residual, r_tol, potential0) {
+        if self.end.due(a.residual, self.r_tol, potential0) {
             // A descent can come to rest next to a saddle (SER did on every case of the
-            // controller race; ratio on the toggle's symmetric state past its bifurcation):
-            // end only where K has no negative pivot, else leave along the lowest mode, as
-            // `lbfgs` does, and descend again (`descent::settle`).
-            // The workspace holds this state's tangent (tangent_iteration checked it).
+            // controller race; ratio on the toggle's symmetric state past its bifurcation): end
+            // only where K has no negative pivot, else leave along the lowest mode, as `lbfgs`
+            // does, and descend again (`descent::settle`). The workspace holds this state's
+            // tangent (tangent_iteration checked it).
             let r = ev.r().to_vec();
-            if settle(ev, state, &r, &mut mass, mass_safety, dtau, &mut end, exec) {
-                return;
+            if settle(ev, state, &r, &mut self.mass, self.mass_safety, self.dtau, &mut self.end, report) {
+                return Next::Done(report.outcome.clone());
             }
-            continue;
+            return Next::Working;
         }
-        if exec.report.nr_iterations >= max_steps {
-            exec.report.outcome = Outcome::StepBudget;
-            return;
-        }
-        ev.gerschgorin_mass(mass_safety, &mut mass);
+        ev.gerschgorin_mass(self.mass_safety, &mut self.mass);
         let r = ev.r().to_vec();
         // Try shifted steps until one is accepted.
         loop {
-            let mut accepted = false;
-            if definite(ev, &mass, 1.0 / dtau) {
-                // r of the state, saved: trial evaluations overwrite the workspace's r.
-                let du = ev.solve_with(&r).to_vec();
-                let rdu: f64 = r.iter().zip(&du).map(|(a, b)| a * b).sum();
-                let mdu: f64 = mass.iter().zip(&du).map(|(m, d)| m * d * d).sum::<f64>() / dtau;
-                let predicted = -0.5 * rdu - 0.5 * mdu;
-                let mut trial = state.clone();
-                let u = ev.apply_increment(&mut trial, 1.0);
-                let w = ev.energy(&trial);
-                let actual = ev.potential(&trial, w) - potential0;
-                let rho = if predicted < 0.0 { actual / predicted } else { -1.0 };
-                if actual.is_finite() && actual < 0.0 && rho > 0.0 && trial.is_finite() {
-                    *state = trial;
-                    exec.nr_iteration(a.residual, u, state);
-                    let growth = match controller {
-                        PtcController::Ratio => {
-                            if rho > 0.75 {
-                                4.0
-                            } else if rho > 0.25 {
-                                2.0
-                            } else {
-                                1.0
-                            }
-                        }
-                        PtcController::Doubling => 2.0,
-                        // ×‖r_old‖/‖r_new‖ once the next step's tangent has given ‖r_new‖.
-                        PtcController::Ser => {
-                            ser_old = Some(norm(&r));
-                            1.0
-                        }
-                    };
-                    dtau = (dtau * growth).min(MAX_STEP);
-                    end.stepped(-actual);
-                    accepted = true;
-                } else if actual.is_finite()
-                    && actual.abs() <= 1e-14 * potential0.abs().max(f64::MIN_POSITIVE)
-                    && a.residual <= 1e3 * r_tol
-                {
-                    // At the round-off of Π near the solution a Newton-like step cannot show a
-                    // decrease; take it if it is not an increase beyond round-off.
-                    *state = trial;
-                    exec.nr_iteration(a.residual, u, state);
-                    end.stepped(-actual);
-                    accepted = true;
-                }
+            if let Some(u) = self.try_step(ev, state, &r, a.residual, potential0) {
+                self.rejections = 0;
+                return Next::Step(
+                    Step {
+                        kind: Iteration::DescentIteration,
+                        residual: a.residual,
+                        displacement: u,
+                        kinetic_energy: 0.0,
+                    },
+                    None,
+                );
             }
-            if accepted {
-                rejections = 0;
-                break;
-            }
-            rejections += 1;
-            dtau /= 4.0;
-            if rejections >= MAX_REJECTIONS {
-                if end.rests(a.residual, r_tol) {
+            self.rejections += 1;
+            self.dtau /= 4.0;
+            if self.rejections >= MAX_REJECTIONS {
+                if self.end.rests(a.residual, self.r_tol) {
                     // Beside a saddle it has left, no step lowers Π: the end check decides.
-                    rejections = 0;
-                    break;
+                    self.rejections = 0;
+                    return Next::Working;
                 }
-                exec.report.outcome = Outcome::Diverged;
-                return;
+                return Next::Done(Outcome::Diverged);
             }
         }
     }

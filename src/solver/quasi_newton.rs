@@ -22,11 +22,12 @@
 //! at rest: `descent::EndGame`). So the method comes to rest only at a stable equilibrium, or
 //! reports the saddle after `descent::MAX_ESCAPES` escapes (`descent::settle`).
 
-use super::descent::{dot, factorize_shifted, settle, trial, EndGame};
-use super::executor::Executor;
+use super::descent::{dot, factorize_shifted, settle, trial, EndGame, Trial};
+use super::iteration::{Next, Solver, Step};
 use super::problem::{Counted, Problem};
 use super::ptc::{INITIAL_STEP, MAX_STEP};
 use super::report::Outcome;
+use super::report::{Iteration, SolveReport};
 use crate::model::state::State;
 use std::collections::VecDeque;
 
@@ -82,85 +83,78 @@ impl Memory {
     }
 }
 
-/// Run L-BFGS from `state` to a stable equilibrium with R ≤ r_tol; accepted steps are counted
-/// as the report's Newton iterations, bounded by `max_steps`.
-pub fn solve<P: Problem>(
-    ev: &mut Counted<P>,
+/// Method `lbfgs`: its accepted steps are descent iterations, bounded by the executor's
+/// `max_steps`.
+pub struct Lbfgs {
     r_tol: f64,
     mass_safety: f64,
-    max_steps: usize,
-    state: &mut State,
-    exec: &mut Executor,
-) {
-    state.apply_prescribed(ev.model(), ev.load_factor());
-    let n = ev.r().len();
-    let mut dtau = INITIAL_STEP;
-    let mut mass = vec![0.0; n];
-    let mut memory = Memory::default();
-    let mut end = EndGame::default();
-    let a = ev.residual(state);
-    let (mut residual, mut energy) = (a.residual, a.energy);
-    let mut r = ev.r().to_vec();
-    let mut stale = true;
-    let (mut lag, mut backtracks, mut lengthened) = (0, 0, 0usize);
-    loop {
-        if let Err(stop) = exec.check_clock() {
-            exec.report.outcome = stop.into();
-            return;
+    dtau: f64,
+    mass: Vec<f64>,
+    memory: Memory,
+    end: EndGame,
+    /// R, W and r of the current state.
+    residual: f64,
+    energy: f64,
+    r: Vec<f64>,
+    /// The factorization is to be renewed before the next step.
+    stale: bool,
+    /// Steps on the current factorization, backtracked searches in a row, lengthened steps.
+    lag: usize,
+    backtracks: usize,
+    lengthened: usize,
+}
+
+impl Lbfgs {
+    /// L-BFGS to R ≤ r_tol, M with `mass_safety`.
+    pub fn new(r_tol: f64, mass_safety: f64) -> Lbfgs {
+        Lbfgs {
+            r_tol,
+            mass_safety,
+            dtau: INITIAL_STEP,
+            mass: Vec::new(),
+            memory: Memory::default(),
+            end: EndGame::default(),
+            residual: f64::NAN,
+            energy: f64::NAN,
+            r: Vec::new(),
+            stale: true,
+            lag: 0,
+            backtracks: 0,
+            lengthened: 0,
         }
-        exec.report.residual = residual;
-        exec.report.strain_energy = energy;
-        if !residual.is_finite() || !energy.is_finite() {
-            exec.report.outcome = Outcome::Diverged;
-            return;
+    }
+
+    /// Renew the shifted factorization at the state (module note); false when no shift is
+    /// positive definite.
+    fn renew<P: Problem>(&mut self, ev: &mut Counted<P>, state: &State) -> bool {
+        if self.lengthened >= LENGTHENED_REFACTOR {
+            self.dtau = (self.dtau * 16.0).min(MAX_STEP);
+        } else if self.lag >= MAX_LAG && self.backtracks == 0 {
+            self.dtau = (self.dtau * 4.0).min(MAX_STEP);
         }
-        let potential0 = ev.potential(state, energy);
-        if end.due(residual, r_tol, potential0) {
-            // `settle` works on the state's tangent (the last evaluation was a residual).
-            if !ev.tangent(state).is_finite() {
-                exec.report.outcome = Outcome::Diverged;
-                return;
-            }
-            if settle(ev, state, &r, &mut mass, mass_safety, dtau, &mut end, exec) {
-                return;
-            }
-            // Escaped from a saddle: descend again from the moved state.
-            let a = ev.residual(state);
-            (residual, energy) = (a.residual, a.energy);
-            r = ev.r().to_vec();
-            memory = Memory::default();
-            stale = true;
-            continue;
+        if !factorize_shifted(ev, state, &mut self.mass, self.mass_safety, &mut self.dtau) {
+            return false;
         }
-        if exec.report.nr_iterations >= max_steps {
-            exec.report.outcome = Outcome::StepBudget;
-            return;
-        }
-        if stale {
-            if lengthened >= LENGTHENED_REFACTOR {
-                dtau = (dtau * 16.0).min(MAX_STEP);
-            } else if lag >= MAX_LAG && backtracks == 0 {
-                dtau = (dtau * 4.0).min(MAX_STEP);
-            }
-            if !factorize_shifted(ev, state, &mut mass, mass_safety, &mut dtau) {
-                exec.report.outcome = Outcome::Diverged;
-                return;
-            }
-            // The tangent evaluation overwrote r with the same state's r.
-            memory = Memory::default();
-            (stale, lag, backtracks, lengthened) = (false, 0, 0, 0);
-        }
-        let p = memory.direction(ev, &r);
-        let slope = -dot(&r, &p);
-        if !(slope < 0.0) {
-            // H lost positive definiteness to round-off: start again from the factor alone.
-            dtau /= 4.0;
-            stale = true;
-            continue;
-        }
+        // The tangent evaluation overwrote r with the same state's r.
+        self.memory = Memory::default();
+        (self.stale, self.lag, self.backtracks, self.lengthened) = (false, 0, 0, 0);
+        true
+    }
+
+    /// The line search along p (Armijo, backtracking by safeguarded quadratic interpolation,
+    /// doubling a full step while Π falls almost linearly): the accepted trial, its r and its
+    /// step length; None when no trial is accepted.
+    fn line_search<P: Problem>(
+        &mut self,
+        ev: &mut Counted<P>,
+        state: &State,
+        p: &[f64],
+        slope: f64,
+        potential0: f64,
+    ) -> Option<(Trial, Vec<f64>, f64)> {
         let (mut t, mut accepted) = (1.0, None);
         for _ in 0..MAX_TRIALS {
-            let tr = trial(ev, state, &p, t);
+            let tr = trial(ev, state, p, t);
             if tr.potential <= potential0 + ARMIJO_C1 * t * slope {
                 accepted = Some(tr);
                 break;
@@ -173,14 +167,7 @@ pub fn solve<P: Problem>(
             };
             t = fall.clamp(0.1 * t, 0.5 * t);
         }
-        let Some(mut best) = accepted else {
-            if end.rests(residual, r_tol) {
-                continue;
-            }
-            dtau /= 4.0;
-            stale = true;
-            continue;
-        };
+        let mut best = accepted?;
         let mut r_best = ev.r().to_vec();
         if t == 1.0 {
             // Π fell by nearly the linear prediction: the step is short (a soft or negative
@@ -192,7 +179,7 @@ pub fn solve<P: Problem>(
                     break;
                 }
                 tt *= 2.0;
-                let tr = trial(ev, state, &p, tt);
+                let tr = trial(ev, state, p, tt);
                 if !(tr.potential < best.potential) {
                     break;
                 }
@@ -201,24 +188,90 @@ pub fn solve<P: Problem>(
                 r_best = ev.r().to_vec();
                 lengthened_now = true;
             }
-            lengthened += usize::from(lengthened_now);
+            self.lengthened += usize::from(lengthened_now);
         } else {
-            backtracks += 1;
+            self.backtracks += 1;
         }
+        Some((best, r_best, t))
+    }
+}
+
+impl<P: Problem> Solver<P> for Lbfgs {
+    type End = Outcome;
+
+    fn iteration(&self) -> Iteration {
+        Iteration::DescentIteration
+    }
+
+    fn init(&mut self, ev: &mut Counted<P>, state: &mut State, _: &mut SolveReport) -> Option<Outcome> {
+        state.apply_prescribed(ev.model(), ev.load_factor());
+        self.mass = vec![0.0; ev.r().len()];
+        let a = ev.residual(state);
+        (self.residual, self.energy) = (a.residual, a.energy);
+        self.r = ev.r().to_vec();
+        None
+    }
+
+    /// One accepted step, or a renewal, an escape from a saddle, or the end.
+    fn next(&mut self, ev: &mut Counted<P>, state: &mut State, report: &mut SolveReport) -> Next<Outcome> {
+        report.residual = self.residual;
+        report.strain_energy = self.energy;
+        if !self.residual.is_finite() || !self.energy.is_finite() {
+            return Next::Done(Outcome::Diverged);
+        }
+        let potential0 = ev.potential(state, self.energy);
+        if self.end.due(self.residual, self.r_tol, potential0) {
+            // `settle` works on the state's tangent (the last evaluation was a residual).
+            if !ev.tangent(state).is_finite() {
+                return Next::Done(Outcome::Diverged);
+            }
+            let r = std::mem::take(&mut self.r);
+            if settle(ev, state, &r, &mut self.mass, self.mass_safety, self.dtau, &mut self.end, report) {
+                return Next::Done(report.outcome.clone());
+            }
+            // Escaped from a saddle: descend again from the moved state.
+            let a = ev.residual(state);
+            (self.residual, self.energy) = (a.residual, a.energy);
+            self.r = ev.r().to_vec();
+            self.memory = Memory::default();
+            self.stale = true;
+            return Next::Working;
+        }
+        if self.stale && !self.renew(ev, state) {
+            return Next::Done(Outcome::Diverged);
+        }
+        let p = self.memory.direction(ev, &self.r);
+        let slope = -dot(&self.r, &p);
+        if !(slope < 0.0) {
+            // H lost positive definiteness to round-off: start again from the factor alone.
+            self.dtau /= 4.0;
+            self.stale = true;
+            return Next::Working;
+        }
+        let Some((best, r_best, t)) = self.line_search(ev, state, &p, slope, potential0) else {
+            if !self.end.rests(self.residual, self.r_tol) {
+                self.dtau /= 4.0;
+                self.stale = true;
+            }
+            return Next::Working;
+        };
         let s: Vec<f64> = p.iter().map(|p| t * p).collect();
-        let y: Vec<f64> = r.iter().zip(&r_best).map(|(a, b)| a - b).collect();
+        let y: Vec<f64> = self.r.iter().zip(&r_best).map(|(a, b)| a - b).collect();
         let u = ev.displacement_measure(&s, &best.state);
-        end.stepped(potential0 - best.potential);
-        memory.push(s, y);
+        self.end.stepped(potential0 - best.potential);
+        self.memory.push(s, y);
         *state = best.state;
-        (residual, energy, r) = (best.residual, best.energy, r_best);
-        exec.nr_iteration(residual, u, state);
-        lag += 1;
+        (self.residual, self.energy, self.r) = (best.residual, best.energy, r_best);
+        self.lag += 1;
         if t >= 1.0 {
-            backtracks = 0;
+            self.backtracks = 0;
         }
-        if backtracks >= MAX_BACKTRACKS || lag >= MAX_LAG || lengthened >= LENGTHENED_REFACTOR {
-            stale = true;
+        if self.backtracks >= MAX_BACKTRACKS || self.lag >= MAX_LAG || self.lengthened >= LENGTHENED_REFACTOR {
+            self.stale = true;
         }
+        Next::Step(
+            Step { kind: Iteration::DescentIteration, residual: self.residual, displacement: u, kinetic_energy: 0.0 },
+            None,
+        )
     }
 }

@@ -44,7 +44,7 @@ impl std::fmt::Display for Outcome {
     }
 }
 
-/// Solver phase of a history row.
+/// A phase of the hybrid (its switches).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Phase {
     /// A dynamic-relaxation step.
@@ -63,13 +63,50 @@ impl Phase {
     }
 }
 
+/// What one iteration of a method is: the name it is booked under in the summary
+/// (`dr_steps`, `nr_iterations`, `descent_iterations`) and in the history's `phase`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Iteration {
+    /// A step of dynamic relaxation (kinetic, adaptive, FIRE; the hybrid's DR phases).
+    DrStep,
+    /// A Newton–Raphson iteration K Δu = r (plain Newton; the hybrid's Newton phases, also
+    /// when they take the trust region's steps).
+    NewtonIteration,
+    /// An accepted step of a method that descends the total potential Π with shifted or
+    /// trust-region factorizations (`lbfgs`, `ptc`, `trust_region`).
+    DescentIteration,
+}
+
+impl Iteration {
+    /// Every kind, in the order of the summary's columns.
+    pub const ALL: [Iteration; 3] = [Iteration::DrStep, Iteration::NewtonIteration, Iteration::DescentIteration];
+
+    /// The history's `phase`: `dr`, `nr` or `descent`.
+    pub fn phase_name(self) -> &'static str {
+        match self {
+            Iteration::DrStep => "dr",
+            Iteration::NewtonIteration => "nr",
+            Iteration::DescentIteration => "descent",
+        }
+    }
+
+    /// How reports and plots name it.
+    pub fn label(self) -> &'static str {
+        match self {
+            Iteration::DrStep => "DR steps",
+            Iteration::NewtonIteration => "Newton iterations",
+            Iteration::DescentIteration => "descent iterations",
+        }
+    }
+}
+
 /// One row of the convergence history.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct HistoryRow {
-    /// Running step count over both phases (DR steps + NR iterations).
+    /// Running step count over every kind of iteration.
     pub step: usize,
-    /// Phase of this step.
-    pub phase: Phase,
+    /// The kind of this step (the history's `phase`: dr, nr or descent).
+    pub phase: Iteration,
     /// R = ‖r‖²/‖F‖² (paper eq 6 or 7) before the step's update.
     pub residual: f64,
     /// U = ‖Δu‖²/‖u‖² of the step's update (paper eq 5).
@@ -142,6 +179,8 @@ pub struct SolveReport {
     pub dr_steps: usize,
     /// Newton iterations.
     pub nr_iterations: usize,
+    /// Descent iterations (`lbfgs`, `ptc`, `trust_region`: accepted steps on Π).
+    pub descent_iterations: usize,
     /// Factorizations tried (`Counts::factorizations`).
     pub factorizations: usize,
     /// Hybrid: stability-gate checks of DR states (each one tangent and one factorization,
@@ -176,6 +215,7 @@ impl SolveReport {
             tangent_evals: 0,
             dr_steps: 0,
             nr_iterations: 0,
+            descent_iterations: 0,
             factorizations: 0,
             gate_checks: 0,
             escapes: 0,
@@ -188,6 +228,17 @@ impl SolveReport {
             displacement: f64::NAN,
             strain_energy: f64::NAN,
         }
+    }
+
+    /// The running step count over every kind of iteration.
+    pub fn steps(&self) -> usize {
+        self.dr_steps + self.nr_iterations + self.descent_iterations
+    }
+
+    /// Record a phase switch of the hybrid (the tolerances in force after it).
+    pub fn switch(&mut self, to: Phase, reason: SwitchReason, r_tol: f64, u_tol: f64) {
+        let step = self.steps();
+        self.switches.push(Switch { step, to, reason, r_tol, u_tol });
     }
 
     /// True when the outcome is `Converged`.

@@ -2,6 +2,7 @@
 //! `[solver]` study parameters by `solver::params`).
 
 use super::dr::{Damping, MassSettings};
+pub use super::executor::Budget;
 
 /// The solution methods, chosen by name.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -139,23 +140,6 @@ impl Default for HybridSettings {
             unstable: UnstablePolicy::Reject,
             start: NewtonStart::StabilityGate,
         }
-    }
-}
-
-/// Budgets that end a solve (every method counts against all of them).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Budget {
-    /// DR steps, all DR phases together (DR methods and the hybrid); PTC steps (`ptc`).
-    pub max_steps: usize,
-    /// Newton iterations per Newton phase (the hybrid) or per load step (plain Newton).
-    pub max_iterations: usize,
-    /// Wall-clock limit of the whole solve, s (∞: none).
-    pub max_wall_s: f64,
-}
-
-impl Default for Budget {
-    fn default() -> Self {
-        Budget { max_steps: 2_000_000, max_iterations: 30, max_wall_s: f64::INFINITY }
     }
 }
 

@@ -18,10 +18,11 @@
 //! to rest only at a stable equilibrium (or report a saddle when no step lowers Π).
 
 use super::descent::{self, curvature_length, definite, dot, lowest_mode, mass_norm, tangent_iteration, trial};
-use super::executor::Executor;
+use super::iteration::{Next, Solver, Step};
 use super::linear::Inertia;
 use super::newton::PhaseEnd;
 use super::problem::{Counted, Problem};
+use super::report::{Iteration, SolveReport};
 use super::report::{Outcome, SwitchReason};
 use crate::model::state::State;
 
@@ -42,39 +43,57 @@ const INITIAL_SHIFT: f64 = 1.0;
 const NEWTON_SHIFT: f64 = 1e-12;
 
 /// A solved subproblem: the step, its M-norm and the model's change m(p).
-struct Step {
+struct Proposal {
     p: Vec<f64>,
     norm: f64,
     predicted: f64,
 }
 
-/// Run the trust-region Newton from `state` to a stable equilibrium with R ≤ r_tol; accepted
-/// steps are counted as Newton iterations, bounded by `max_steps`.
-pub fn solve<P: Problem>(
-    ev: &mut Counted<P>,
-    r_tol: f64,
-    mass_safety: f64,
-    max_steps: usize,
-    state: &mut State,
-    exec: &mut Executor,
-) {
-    state.apply_prescribed(ev.model(), ev.load_factor());
-    let rules = PhaseRules {
-        r_tol,
-        max_iterations: max_steps,
-        reject_unstable: false,
-        initial_shift: INITIAL_SHIFT,
-        mass_safety,
-    };
-    let end = phase(ev, state, &rules, exec);
-    if let PhaseEnd::Converged(inertia) = end {
-        exec.report.final_inertia = Some(inertia);
+/// Method `trust_region`: one phase (`Phase`) from the flat start to a stable equilibrium,
+/// its accepted steps booked as descent iterations and bounded by the executor's `max_steps`.
+#[derive(Clone, Debug)]
+pub struct TrustRegion {
+    phase: Phase,
+}
+
+impl TrustRegion {
+    /// The method to R ≤ r_tol, M with `mass_safety`.
+    pub fn new(r_tol: f64, mass_safety: f64) -> TrustRegion {
+        let rules = PhaseRules {
+            r_tol,
+            max_iterations: usize::MAX,
+            reject_unstable: false,
+            initial_shift: INITIAL_SHIFT,
+            mass_safety,
+        };
+        TrustRegion { phase: Phase::new(rules, Iteration::DescentIteration) }
     }
-    exec.report.outcome = match end {
-        // The whole solve is one phase: its cap is the step budget.
-        PhaseEnd::Left(SwitchReason::IterationCap) => Outcome::StepBudget,
-        end => end.outcome(),
-    };
+}
+
+impl<P: Problem> Solver<P> for TrustRegion {
+    type End = Outcome;
+
+    fn iteration(&self) -> Iteration {
+        Iteration::DescentIteration
+    }
+
+    fn init(&mut self, ev: &mut Counted<P>, state: &mut State, report: &mut SolveReport) -> Option<Outcome> {
+        state.apply_prescribed(ev.model(), ev.load_factor());
+        self.phase.init(ev, state, report).map(|end| end.outcome())
+    }
+
+    fn next(&mut self, ev: &mut Counted<P>, state: &mut State, report: &mut SolveReport) -> Next<Outcome> {
+        let end = match self.phase.next(ev, state, report) {
+            Next::Step(step, None) => return Next::Step(step, None),
+            Next::Working => return Next::Working,
+            Next::Step(step, Some(end)) => return Next::Step(step, Some(end.outcome())),
+            Next::Done(end) => end,
+        };
+        if let PhaseEnd::Converged(inertia) = end {
+            report.final_inertia = Some(inertia);
+        }
+        Next::Done(end.outcome())
+    }
 }
 
 /// The rules of one trust-region phase.
@@ -101,67 +120,93 @@ pub struct PhaseRules {
 /// `Converged` with K's inertia, or `Left(UnstableEquilibrium)` with `reject_unstable`;
 /// elsewhere `Left(Diverged)`. Method `trust_region` is one such phase; the hybrid's
 /// `NewtonPhase::TrustRegion` runs one per Newton phase, each starting without a radius.
-pub fn phase<P: Problem>(ev: &mut Counted<P>, state: &mut State, rules: &PhaseRules, exec: &mut Executor) -> PhaseEnd {
-    let PhaseRules { r_tol, max_iterations, reject_unstable, mass_safety, .. } = *rules;
-    let mut mass = vec![0.0; ev.r().len()];
-    let mut radius: Option<f64> = None;
-    let mut sigma = rules.initial_shift;
-    let mut iterations = 0;
-    // The end at a saddle no step leaves (K's inertia `i`).
-    let at_saddle = |i: Inertia| {
-        if reject_unstable {
+#[derive(Clone, Debug)]
+pub struct Phase {
+    rules: PhaseRules,
+    /// What its accepted steps are booked as (descent iterations alone, Newton iterations in the
+    /// hybrid).
+    kind: Iteration,
+    mass: Vec<f64>,
+    radius: Option<f64>,
+    sigma: f64,
+    iterations: usize,
+}
+
+impl Phase {
+    /// A phase under `rules`, its steps booked as `kind`.
+    pub fn new(rules: PhaseRules, kind: Iteration) -> Phase {
+        Phase { rules, kind, mass: Vec::new(), radius: None, sigma: rules.initial_shift, iterations: 0 }
+    }
+
+    /// The end at a saddle no step leaves (K's inertia `i`).
+    fn at_saddle(&self, i: Inertia) -> PhaseEnd {
+        if self.rules.reject_unstable {
             PhaseEnd::Left(SwitchReason::UnstableEquilibrium)
         } else {
             PhaseEnd::Converged(i)
         }
-    };
-    loop {
-        let a = match tangent_iteration(ev, state, exec) {
+    }
+}
+
+impl<P: Problem> Solver<P> for Phase {
+    type End = PhaseEnd;
+
+    fn iteration(&self) -> Iteration {
+        self.kind
+    }
+
+    fn init(&mut self, ev: &mut Counted<P>, _: &mut State, _: &mut SolveReport) -> Option<PhaseEnd> {
+        self.mass = vec![0.0; ev.r().len()];
+        None
+    }
+
+    /// One accepted step, after as many rejected ones as its ratio test asks.
+    fn next(&mut self, ev: &mut Counted<P>, state: &mut State, report: &mut SolveReport) -> Next<PhaseEnd> {
+        let PhaseRules { r_tol, max_iterations, mass_safety, .. } = self.rules;
+        let a = match tangent_iteration(ev, state, report) {
             Ok(a) => a,
-            Err(end) => return end,
+            Err(end) => return Next::Done(end),
         };
         let mut saddle = None;
         if a.residual <= r_tol {
             match ev.factorize() {
-                Ok(i) if i.negative == 0 => return PhaseEnd::Converged(i),
+                Ok(i) if i.negative == 0 => return Next::Done(PhaseEnd::Converged(i)),
                 Ok(i) => saddle = Some(i),
-                Err(_) => return PhaseEnd::Left(SwitchReason::Diverged),
+                Err(_) => return Next::Done(PhaseEnd::Left(SwitchReason::Diverged)),
             }
         }
-        if iterations >= max_iterations {
-            return PhaseEnd::Left(SwitchReason::IterationCap);
+        if self.iterations >= max_iterations {
+            return Next::Done(PhaseEnd::Left(SwitchReason::IterationCap));
         }
-        ev.gerschgorin_mass(mass_safety, &mut mass);
+        ev.gerschgorin_mass(mass_safety, &mut self.mass);
         let r = ev.r().to_vec();
         let potential0 = ev.potential(state, a.energy);
-        let mut rejections = 0;
         // At a saddle with R ≤ r_tol the model's minimiser is a step of negative curvature.
         let mode = match saddle {
-            Some(i) => match lowest_mode(ev, &mass, sigma.max(NEWTON_SHIFT.sqrt()), None) {
+            Some(i) => match lowest_mode(ev, &self.mass, self.sigma.max(NEWTON_SHIFT.sqrt()), None) {
                 Some((_, z)) => Some(z),
-                None => return at_saddle(i),
+                None => return Next::Done(self.at_saddle(i)),
             },
             None => None,
         };
-        loop {
+        let no_step = |phase: &Phase| match saddle {
+            Some(i) => phase.at_saddle(i),
+            None => PhaseEnd::Left(SwitchReason::Diverged),
+        };
+        for _ in 0..MAX_REJECTIONS {
             let step = match &mode {
-                Some(z) => curvature_step(ev, &r, z, &mut radius, potential0),
-                None => subproblem(ev, &mass, &r, &mut radius, &mut sigma),
+                Some(z) => curvature_step(ev, &r, z, &mut self.radius, potential0),
+                None => subproblem(ev, &self.mass, &r, &mut self.radius, &mut self.sigma),
             };
-            let Some(step) = step else {
-                return match saddle {
-                    Some(i) => at_saddle(i),
-                    None => PhaseEnd::Left(SwitchReason::Diverged),
-                };
-            };
+            let Some(step) = step else { return Next::Done(no_step(self)) };
             let tr = trial(ev, state, &step.p, 1.0);
             let actual = tr.potential - potential0;
             let rho = if step.predicted < 0.0 { actual / step.predicted } else { -1.0 };
-            let delta = radius.unwrap_or(step.norm);
+            let delta = self.radius.unwrap_or(step.norm);
             if rho < 0.25 {
-                radius = Some(0.25 * step.norm);
+                self.radius = Some(0.25 * step.norm);
             } else if rho > 0.75 && step.norm >= 0.8 * delta {
-                radius = Some(GROWTH * delta);
+                self.radius = Some(GROWTH * delta);
             }
             let round_off = actual.is_finite()
                 && actual.abs() <= 1e-14 * potential0.abs().max(f64::MIN_POSITIVE)
@@ -170,27 +215,29 @@ pub fn phase<P: Problem>(ev: &mut Counted<P>, state: &mut State, rules: &PhaseRu
             if (rho > ETA && actual < 0.0 && tr.state.is_finite()) || round_off {
                 let u = ev.displacement_measure(&step.p, &tr.state);
                 *state = tr.state;
-                // Warm start for the next radius: Moré–Sorensen's update of σ towards it with
-                // this step's factorization (one solve, no factorization).
-                if let (Some(next_radius), true) = (radius, sigma > 0.0) {
-                    let mp: Vec<f64> = step.p.iter().zip(&mass).map(|(p, m)| p * m).collect();
-                    let d = dot(&mp, ev.solve_with(&mp));
-                    if d > 0.0 {
-                        let next = sigma + (step.norm / next_radius - 1.0) * step.norm * step.norm / d;
-                        sigma = if next < NEWTON_SHIFT { 0.0 } else { next.min(4.0 * sigma) };
-                    }
-                }
-                iterations += 1;
-                exec.nr_iteration(tr.residual, u, state);
-                break;
+                self.warm_start(ev, &step);
+                self.iterations += 1;
+                return Next::Step(
+                    Step { kind: self.kind, residual: tr.residual, displacement: u, kinetic_energy: 0.0 },
+                    None,
+                );
             }
-            rejections += 1;
-            if rejections >= MAX_REJECTIONS {
-                // No step lowers Π: at a saddle with R ≤ r_tol, report it; else give up.
-                return match saddle {
-                    Some(i) => at_saddle(i),
-                    None => PhaseEnd::Left(SwitchReason::Diverged),
-                };
+        }
+        // No step lowers Π: at a saddle with R ≤ r_tol, report it; else give up.
+        Next::Done(no_step(self))
+    }
+}
+
+impl Phase {
+    /// Warm start for the next radius: Moré–Sorensen's update of σ towards it with this step's
+    /// factorization (one solve, no factorization).
+    fn warm_start<P: Problem>(&mut self, ev: &mut Counted<P>, step: &Proposal) {
+        if let (Some(next_radius), true) = (self.radius, self.sigma > 0.0) {
+            let mp: Vec<f64> = step.p.iter().zip(&self.mass).map(|(p, m)| p * m).collect();
+            let d = dot(&mp, ev.solve_with(&mp));
+            if d > 0.0 {
+                let next = self.sigma + (step.norm / next_radius - 1.0) * step.norm * step.norm / d;
+                self.sigma = if next < NEWTON_SHIFT { 0.0 } else { next.min(4.0 * self.sigma) };
             }
         }
     }
@@ -204,7 +251,7 @@ fn subproblem<P: Problem>(
     r: &[f64],
     radius: &mut Option<f64>,
     sigma: &mut f64,
-) -> Option<Step> {
+) -> Option<Proposal> {
     let model_change = |ev: &Counted<P>, p: &[f64]| -dot(r, p) + 0.5 * dot(p, &ev.tangent_times(p));
     // σ bracket: below `lo` K + σM is indefinite (or ‖p‖ too long), above `hi` ‖p‖ is too short.
     let (mut lo, mut hi) = (0.0f64, f64::INFINITY);
@@ -231,14 +278,14 @@ fn subproblem<P: Problem>(
             *radius = Some(n);
             *sigma = s;
             let predicted = model_change(ev, &p);
-            return Some(Step { p, norm: n, predicted });
+            return Some(Proposal { p, norm: n, predicted });
         };
         best = Some((s, p.clone(), n));
         let interior_newton = s == 0.0 && n <= delta;
         if interior_newton || (n >= BAND.0 * delta && n <= BAND.1 * delta) {
             *sigma = s;
             let predicted = model_change(ev, &p);
-            return Some(Step { p, norm: n, predicted });
+            return Some(Proposal { p, norm: n, predicted });
         }
         if n > delta {
             lo = lo.max(s);
@@ -265,7 +312,7 @@ fn subproblem<P: Problem>(
     let (s, p, n) = best?;
     *sigma = s;
     let predicted = model_change(ev, &p);
-    Some(Step { p, norm: n, predicted })
+    Some(Proposal { p, norm: n, predicted })
 }
 
 /// At a saddle where r ≈ 0: p = ±Δz along the lowest eigenvector z (‖z‖_M = 1, Rayleigh
@@ -278,7 +325,7 @@ fn curvature_step<P: Problem>(
     z: &[f64],
     radius: &mut Option<f64>,
     potential: f64,
-) -> Option<Step> {
+) -> Option<Proposal> {
     let lambda = dot(z, &ev.tangent_times(z));
     if !(lambda < 0.0) {
         return None;
@@ -287,7 +334,7 @@ fn curvature_step<P: Problem>(
     let sign = if dot(r, z) >= 0.0 { 1.0 } else { -1.0 };
     let p: Vec<f64> = z.iter().map(|z| sign * delta * z).collect();
     let predicted = -dot(r, &p) + 0.5 * lambda * delta * delta;
-    Some(Step { p, norm: delta, predicted })
+    Some(Proposal { p, norm: delta, predicted })
 }
 
 /// The hard case: p + τz on the boundary ‖p + τz‖_M = Δ, z the lowest eigenvector (‖z‖_M = 1),
@@ -302,18 +349,18 @@ fn hard_case<P: Problem>(
     s: f64,
     sigma: &mut f64,
     model_change: &dyn Fn(&Counted<P>, &[f64]) -> f64,
-) -> Option<Step> {
+) -> Option<Proposal> {
     let (s_mode, z) = lowest_mode(ev, mass, s.max(NEWTON_SHIFT.sqrt()), None)?;
     *sigma = s.max(s_mode);
     let b: f64 = p.iter().zip(&z).zip(mass).map(|((p, z), m)| p * m * z).sum();
     let disc = (b * b - (n * n - delta * delta)).max(0.0).sqrt();
     let candidates = [-b + disc, -b - disc];
-    let mut best: Option<Step> = None;
+    let mut best: Option<Proposal> = None;
     for tau in candidates {
         let q: Vec<f64> = p.iter().zip(&z).map(|(p, z)| p + tau * z).collect();
         let predicted = model_change(ev, &q);
         if best.as_ref().is_none_or(|b| predicted < b.predicted) {
-            best = Some(Step { norm: mass_norm(mass, &q), p: q, predicted });
+            best = Some(Proposal { norm: mass_norm(mass, &q), p: q, predicted });
         }
     }
     best

@@ -66,6 +66,8 @@ pub struct CaseMetrics {
     pub dr_steps: u64,
     /// Newton iterations.
     pub nr_iterations: u64,
+    /// Descent iterations (`lbfgs`, `ptc`, `trust_region`).
+    pub descent_iterations: u64,
     /// Internal-force evaluations.
     pub residual_evals: u64,
     /// Tangent assemblies.
@@ -143,6 +145,7 @@ impl CaseMetrics {
     fn set_spent(&mut self, report: &SolveReport) {
         self.dr_steps = report.dr_steps as u64;
         self.nr_iterations = report.nr_iterations as u64;
+        self.descent_iterations = report.descent_iterations as u64;
         self.residual_evals = report.residual_evals as u64;
         self.tangent_evals = report.tangent_evals as u64;
         self.factorizations = report.factorizations as u64;
@@ -164,6 +167,7 @@ impl CaseMetrics {
         for (sum, earlier) in [
             (&mut self.dr_steps, other.dr_steps),
             (&mut self.nr_iterations, other.nr_iterations),
+            (&mut self.descent_iterations, other.descent_iterations),
             (&mut self.residual_evals, other.residual_evals),
             (&mut self.tangent_evals, other.tangent_evals),
             (&mut self.factorizations, other.factorizations),
@@ -186,6 +190,7 @@ impl CaseMetrics {
             unstable: None,
             dr_steps: 0,
             nr_iterations: 0,
+            descent_iterations: 0,
             residual_evals: 0,
             tangent_evals: 0,
             factorizations: 0,
@@ -233,6 +238,7 @@ impl CaseMetrics {
             ("unstable", Cell::Bool(self.unstable)),
             ("dr_steps", u(self.dr_steps)),
             ("nr_iterations", u(self.nr_iterations)),
+            ("descent_iterations", u(self.descent_iterations)),
             ("residual_evals", u(self.residual_evals)),
             ("tangent_evals", u(self.tangent_evals)),
             ("factorizations", u(self.factorizations)),
@@ -450,7 +456,7 @@ fn history_rows(case_id: &str, report: &SolveReport, offset: u64) -> Vec<History
         .map(|h| HistoryRecord {
             case_id: case_id.into(),
             step: offset + h.step as u64,
-            phase: h.phase.name(),
+            phase: h.phase.phase_name(),
             residual: h.residual,
             displacement: h.displacement,
             kinetic_energy: h.kinetic_energy,

@@ -362,18 +362,17 @@ fn definiteness_by_cholesky_agrees_with_the_ldlt_inertia_and_its_factor_solves()
 #[test]
 fn a_descent_that_gives_up_on_a_saddle_reports_its_negative_pivots() {
     use wrinkle::solver::descent::{settle, EndGame, MAX_ESCAPES};
-    use wrinkle::solver::{Budget, Executor, Outcome};
+    use wrinkle::solver::{Outcome, SolveReport};
     let (model, mut state) = part_relaxed_sheet();
     let (mut ev, mut mass) = tangent_and_mass(&model, &state);
     let expected = ev.factorize().unwrap();
     assert!(expected.negative > 0, "the test needs an indefinite tangent");
     let r = ev.r().to_vec();
-    let mut exec = Executor::new(&Budget::default(), 1000);
-    exec.report.escapes = MAX_ESCAPES;
+    let mut report = SolveReport { escapes: MAX_ESCAPES, ..SolveReport::new() };
     let before = state.clone();
-    let ends = settle(&mut ev, &mut state, &r, &mut mass, 1.0, 1.0, &mut EndGame::default(), &mut exec);
-    assert!(ends && exec.report.outcome == Outcome::Converged);
-    assert_eq!(exec.report.final_inertia, Some(expected));
-    assert_eq!(exec.report.escapes, MAX_ESCAPES, "no escape after the last one");
+    let ends = settle(&mut ev, &mut state, &r, &mut mass, 1.0, 1.0, &mut EndGame::default(), &mut report);
+    assert!(ends && report.outcome == Outcome::Converged);
+    assert_eq!(report.final_inertia, Some(expected));
+    assert_eq!(report.escapes, MAX_ESCAPES, "no escape after the last one");
     assert!(state == before, "the state must not move");
 }

@@ -449,7 +449,8 @@ fn the_residual_measure_does_not_sit_on_round_off() {
         let (model, mut state) = m.build().unwrap();
         let r = solve(&model, &SolverSettings { method, ..Default::default() }, &mut state, 1.0).unwrap();
         assert_eq!(r.outcome, Outcome::Converged, "{method} at delta = 0: R {:e}", r.residual);
-        assert!(r.dr_steps + r.nr_iterations <= 2, "{method}: {} steps", r.dr_steps + r.nr_iterations);
+        let steps = r.dr_steps + r.nr_iterations + r.descent_iterations;
+        assert!(steps <= 2, "{method}: {steps} steps");
         assert!(r.strain_energy.abs() < 1e-20, "{method}: W {}", r.strain_energy);
     }
     let (model, tip) =

@@ -21,6 +21,16 @@ fn every_method_reports_an_exhausted_budget_or_a_non_finite_state() {
         let r = solve(&t.model, &st, &mut s, 700.0).unwrap();
         let expected = if m == Method::Newton { Outcome::IterationCap } else { Outcome::StepBudget };
         assert_eq!(r.outcome, expected, "{m}: budget");
+        // One executor owns the budget, and each iteration is booked under what it is: the
+        // budgeted kind has exactly max_steps, a method takes no iteration of another kind
+        // (the hybrid's Newton phases are Newton iterations, capped per phase).
+        let (dr, nr, descent) = (r.dr_steps, r.nr_iterations, r.descent_iterations);
+        match m {
+            Method::Kinetic | Method::Adaptive | Method::Fire => assert_eq!((dr, nr, descent), (steps, 0, 0), "{m}"),
+            Method::Ptc | Method::Lbfgs | Method::TrustRegion => assert_eq!((dr, nr, descent), (0, 0, steps), "{m}"),
+            Method::Hybrid => assert!(dr == steps && descent == 0, "{m}: {dr} DR steps, {descent} descent"),
+            Method::Newton => assert_eq!((dr, nr, descent), (0, 2, 0), "{m}"),
+        }
         assert!(r.residual.is_finite() && r.residual > 0.0, "{m}: last residual {}", r.residual);
         let mut s = State::reference(&t.model);
         let r = solve(&t.model, &SolverSettings { method: m, ..Default::default() }, &mut s, f64::NAN).unwrap();
@@ -76,7 +86,7 @@ fn dr_and_the_hybrid_reach_the_stable_far_branch_of_the_hinged_roof() {
         if st.method == Method::Ptc {
             // One tangent per PTC iteration, and the end's stability check reuses the last:
             // the accepted steps and the one at R ≤ r_tol (no escape from a saddle here).
-            assert_eq!(r.tangent_evals, r.nr_iterations + 1, "{m}: tangents");
+            assert_eq!(r.tangent_evals, r.descent_iterations + 1, "{m}: tangents");
         }
     }
     // Plain Newton with the whole load in one step, past the limit point (P/Pmax = 1), does not

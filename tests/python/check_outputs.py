@@ -29,7 +29,7 @@ def main(out: str, expected_cases: int) -> None:
     assert summary.filter(~pl.col("method").is_in(["lbfgs", "ptc"]))["escapes"].max() in (0, None)
     history = pl.read_parquet(os.path.join(out, "history.parquet"))
     # "level" marks the start of each level of a load path (an event row).
-    assert set(history["phase"].unique().to_list()) <= {"dr", "nr", "level"}
+    assert set(history["phase"].unique().to_list()) <= {"dr", "nr", "descent", "level"}
     assert history.filter(pl.col("phase") == "level")["event"].str.starts_with("level:").all()
     assert set(history["case_id"].unique().to_list()) <= set(summary["case_id"].to_list())
     fields = sorted(f for f in glob.glob(os.path.join(out, "fields", "*.nc")) if not f.endswith(".path.nc"))
