@@ -63,7 +63,10 @@ pub struct Executor<'o> {
 
 impl std::fmt::Debug for Executor<'_> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Executor").field("report", &self.report).field("max_steps", &self.max_steps).finish_non_exhaustive()
+        f.debug_struct("Executor")
+            .field("report", &self.report)
+            .field("max_steps", &self.max_steps)
+            .finish_non_exhaustive()
     }
 }
 

@@ -4,7 +4,7 @@ use super::grid::Case;
 use crate::model::state::State;
 use crate::model::{Model, ModelError};
 use crate::output::parquet::{Cell, HistoryRecord, Record, SCHEMA_VERSION};
-use crate::param::{InId, Kind, ParamDef, SceneKind, Value};
+use crate::param::{Kind, SceneKind, Value};
 use crate::post::tension_lines;
 use crate::post::wrinkles::{
     central_crests, count_and_wavelength, crest_angle, dominant_wavelength, element_stresses, energy_parts,
@@ -14,37 +14,6 @@ use crate::post::wrinkles::{
 use crate::scene::membrane::{Loading, Membrane};
 use crate::scene::toggle::Toggle;
 use crate::solver::{solve, FactorError, SolveReport};
-
-fn grid_sequence_check(v: &Value, _: SceneKind) -> Result<(), String> {
-    match v {
-        Value::UInt(n) if *n > MAX_GRID_SEQUENCE => {
-            Err(format!("must be at most {MAX_GRID_SEQUENCE} (halvings of the mesh), got {n}"))
-        }
-        _ => Ok(()),
-    }
-}
-
-/// Most halvings `grid_sequence` takes (2⁶ = 64 times coarser along each side).
-const MAX_GRID_SEQUENCE: u64 = 6;
-
-/// Nested iteration (grid sequencing): the case is solved first on its mesh coarsened n times
-/// by 2 along each side, and each finer mesh starts from the coarser state, interpolated
-/// (`study::case`, `scene::membrane::interpolate_grid`).
-pub static GRID_SEQUENCE: ParamDef = ParamDef {
-    key: "grid_sequence",
-    column: Some("grid_sequence"),
-    kind: Kind::UInt,
-    doc: "membranes: solve first on the mesh with nx, ny halved n times and start each finer mesh from the coarser state, interpolated (0: no; counts and wall_s include every mesh)",
-    in_id: InId::IfNotDefault,
-    default: |_| Value::UInt(0),
-    check: grid_sequence_check,
-    applies: SceneKind::is_builtin_membrane,
-    label: Some("grid sequence"),
-    ..crate::solver::params::METHOD
-};
-
-/// The case-level parameters of the runner, in registry order.
-pub static PARAMS: &[&ParamDef] = &[&GRID_SEQUENCE];
 
 /// What a case measured (design.md §5.3): the summary columns after the parameters. Units in
 /// the names; a metric that does not apply to the scene is `None` (null), not zero.
@@ -423,7 +392,7 @@ fn build(
     if let Some(m) = mesh_file {
         let (model, start) = m.build(params)?;
         let bounds = m.bounds();
-        let (a, b) = match params.levels(&super::config::SECTION) {
+        let (a, b) = match params.levels(&super::params::SECTION) {
             [x0, y0, x1, y1] => ([*x0, *y0], [*x1, *y1]),
             _ => {
                 let y = 0.5 * (bounds.0[1] + bounds.1[1]);
@@ -533,7 +502,7 @@ pub fn run_case(case: &Case, section_at: Option<f64>) -> (CaseResult, Option<Cas
     };
     let mut carried: Option<(State, State)> = None;
     let mut offset = 0u64;
-    let sequence = case.params.usize(&GRID_SEQUENCE);
+    let sequence = case.params.usize(&super::params::GRID_SEQUENCE);
     // What the coarse meshes of a grid sequence spent (counts and wall time).
     let mut coarse = CaseMetrics::setup_failed();
     for (k, &level) in levels.iter().enumerate() {

@@ -5,113 +5,15 @@
 
 use super::grid::{Axis, Grid};
 use super::StudyError;
-use crate::param::{checks, InId, Kind, ParamDef, Params, Scope, Value};
+use crate::param::{checks, Kind, ParamDef, Params, Scope, Value};
 use crate::scene::mesh_file::{Force, MeshScene, Support, DOF_NAMES};
 use crate::scene::SceneKind;
 use std::path::{Path, PathBuf};
 use toml::de::{DeTable, DeValue};
 use toml::Spanned;
 
-/// The most cases one study may expand to (a larger grid is refused before anything is
-/// allocated; split it into several studies or shards).
-pub const MAX_CASES: u64 = 10_000_000;
-
-/// The most levels one load path may have.
-pub const MAX_LEVELS: usize = 10_000;
-
-fn section_check(v: &Value, scene: SceneKind) -> Result<(), String> {
-    let x = checks::float(v);
-    let Some((lx, ly)) = scene.sides() else { return Ok(()) };
-    let (axis, len) = if scene == SceneKind::Shear { ("y", ly) } else { ("x", lx) };
-    if x.is_finite() && (0.0..=len).contains(&x) {
-        Ok(())
-    } else {
-        Err(format!("the section {axis} = {x} mm lies outside the sheet [0, {len}]"))
-    }
-}
-
-/// Write `fields/<case_id>.nc`.
-pub static FIELDS: ParamDef = ParamDef {
-    table: "output",
-    key: "fields",
-    column: None,
-    kind: Kind::Bool,
-    unit: "",
-    doc: "write fields/<case_id>.nc",
-    in_id: InId::Never,
-    scope: Scope::Study,
-    axis: None,
-    range: false,
-    default: |_| Value::Bool(true),
-    check: checks::any,
-    applies: checks::every_scene,
-    relevant: checks::always,
-    label: None,
-};
-
-/// Write `history.parquet`.
-pub static HISTORY: ParamDef = ParamDef { key: "history", doc: "write history.parquet", ..FIELDS };
-
-/// The section line of the wrinkle metrics, mm.
-pub static SECTION_AT: ParamDef = ParamDef {
-    key: "section_at",
-    kind: Kind::Float,
-    unit: "mm",
-    doc: "section line of the wrinkle metrics: y = ... (shear) or x = ... (tension); default mid-height / mid-length",
-    default: |s| {
-        Value::Float(match s.sides() {
-            None => 0.0,
-            Some((lx, ly)) => 0.5 * if s == SceneKind::Shear { ly } else { lx },
-        })
-    },
-    check: section_check,
-    applies: |s| s.membrane().is_some(),
-    ..FIELDS
-};
-
-/// Write `vtu/<case_id>.vtu` and `cases.pvd` (ParaView).
-pub static VTU: ParamDef = ParamDef {
-    key: "vtu",
-    doc: "write vtu/<case_id>.vtu and cases.pvd for ParaView",
-    default: |_| Value::Bool(false),
-    ..FIELDS
-};
-
-fn section_points(v: &Value, _: SceneKind) -> Result<(), String> {
-    match v {
-        Value::Levels([]) => Ok(()),
-        Value::Levels(p) if p.len() == 4 && p.iter().all(|x| x.is_finite()) && (p[0] != p[2] || p[1] != p[3]) => Ok(()),
-        Value::Levels(p) => {
-            Err(format!("expected [x0, y0, x1, y1] (mm), two distinct points, got {} numbers {p:?}", p.len()))
-        }
-        _ => Ok(()),
-    }
-}
-
-/// The section line of a mesh file's scene: from (x0, y0) to (x1, y1), mm.
-pub static SECTION: ParamDef = ParamDef {
-    key: "section",
-    kind: Kind::Levels,
-    unit: "mm",
-    doc: "section line of the wrinkle metrics on a mesh file: [x0, y0, x1, y1]; default: through the centre of the bounding box along x",
-    default: |_| Value::Levels(&[]),
-    check: section_points,
-    applies: |s| s == SceneKind::Mesh,
-    ..FIELDS
-};
-
-/// States along the solve for ParaView: the executor keeps them (`Executor::with_snapshots`,
-/// `SolverSettings::snapshot_stride`), the runner writes them.
-pub static VTU_STRIDE: ParamDef = ParamDef {
-    key: "vtu_stride",
-    kind: Kind::UInt,
-    doc: "with vtu = true: also write the state every n-th step (DR steps and Newton iterations) as vtu/<case_id>.steps.pvd; 0: none",
-    default: |_| Value::UInt(0),
-    ..FIELDS
-};
-
-/// The `[output]` parameters, in registry order.
-pub static OUTPUT_PARAMS: &[&ParamDef] = &[&FIELDS, &HISTORY, &SECTION_AT, &VTU, &SECTION, &VTU_STRIDE];
+use super::params::{FIELDS, HISTORY, SECTION_AT, VTU, VTU_STRIDE};
+pub use super::params::{MAX_CASES, MAX_LEVELS};
 
 /// What a study writes besides the summary.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -19,47 +19,16 @@
 
 use super::case::{metric_columns, parameter_cells};
 use super::grid::{fnv1a, Case};
+use super::params::{ENERGY_TOL, FIELD_TOL};
 use super::{Study, StudyError};
 use crate::output::netcdf::{read_fields, write_ensemble, CaseColumn, CaseValue};
 use crate::output::parquet::{self, Cell, Record};
 use crate::output::OutputError;
-use crate::param::{checks, InId, Kind, ParamDef, Scope, Value};
 use crate::post::census::{census, Candidate, Rule};
 use crate::post::statistics::sample;
 use polars::prelude::*;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-
-/// `[census] energy_tol`.
-pub static ENERGY_TOL: ParamDef = ParamDef {
-    table: "census",
-    key: "energy_tol",
-    column: None,
-    kind: Kind::Float,
-    unit: "",
-    doc: "census of equilibria: cases of a group are one state when their energies agree to this, relative",
-    in_id: InId::Never,
-    scope: Scope::Study,
-    axis: None,
-    range: false,
-    default: |_| Value::Float(1e-4),
-    check: checks::finite_non_negative,
-    applies: checks::every_scene,
-    relevant: checks::always,
-    label: None,
-};
-
-/// `[census] field_tol`.
-pub static FIELD_TOL: ParamDef = ParamDef {
-    key: "field_tol",
-    doc:
-        "census of equilibria: ... and their fields to this, relative (membranes: z, mirror image included; toggle: u)",
-    default: |_| Value::Float(0.1),
-    ..ENERGY_TOL
-};
-
-/// The census parameters, in registry order.
-pub static PARAMS: &[&ParamDef] = &[&ENERGY_TOL, &FIELD_TOL];
 
 /// The group of a case: every id parameter but the seed. Its id is `g-` and the FNV-1a hash of
 /// the canonical text, like a case id.

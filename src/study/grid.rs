@@ -120,10 +120,10 @@ pub fn fnv1a_bytes(bytes: &[u8]) -> u64 {
 
 impl Grid {
     /// Number of points of the full Cartesian product (before cases in which a parameter
-    /// means nothing are dropped by `expand`); None past `config::MAX_CASES`.
+    /// means nothing are dropped by `expand`); None past `params::MAX_CASES`.
     pub fn count(&self) -> Option<usize> {
         let n = self.axes.iter().try_fold(1u64, |n, a| n.checked_mul(a.points.len() as u64))?;
-        (n <= super::config::MAX_CASES).then_some(n as usize)
+        (n <= super::params::MAX_CASES).then_some(n as usize)
     }
 
     /// The list a parameter was given (its default alone when not given).
@@ -161,7 +161,7 @@ impl Grid {
             }
             crate::scene::settle_path(&mut params);
             let solver = SolverSettings {
-                snapshot_stride: params.usize(&super::config::VTU_STRIDE),
+                snapshot_stride: params.usize(&super::params::VTU_STRIDE),
                 ..crate::solver::params::solver_settings(&params)
             };
             let mut case =

@@ -5,6 +5,7 @@ pub mod case;
 pub mod config;
 pub mod ensemble;
 pub mod grid;
+pub mod params;
 pub mod registry;
 pub mod report;
 pub mod runner;

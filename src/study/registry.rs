@@ -15,9 +15,9 @@ pub fn registry() -> Vec<&'static ParamDef> {
         crate::scene::toggle::PARAMS,
         crate::solver::params::PARAMS,
         // Grid sequencing came after the solver's keys when ids were first hashed with it.
-        super::case::PARAMS,
-        super::config::OUTPUT_PARAMS,
-        super::ensemble::PARAMS,
+        super::params::CASE_PARAMS,
+        super::params::OUTPUT_PARAMS,
+        super::params::CENSUS_PARAMS,
     ];
     owners.into_iter().flatten().copied().collect()
 }
