@@ -3,6 +3,7 @@
 //! whole files.
 
 pub mod charts;
+pub mod columns;
 pub mod netcdf;
 pub mod parquet;
 pub mod vtu;

@@ -12,8 +12,9 @@ use std::path::Path;
 /// (0.6.0); 5: `ptc_controller` (0.8.0; `relaxation`, added in 0.7.0, came without a bump);
 /// 6: `grid_sequence` (0.9.0); 7: `error`, a set-up failure's reason (0.9.1); 8: `escapes`,
 /// a descent's escapes from saddles (0.9.2); 9: `newton_phase`, the hybrid's Newton phases
-/// (0.10.0).
-pub const SCHEMA_VERSION: u64 = 9;
+/// (0.10.0); 10: `descent_iterations` (the descent methods' steps, counted in `nr_iterations`
+/// before), `imperfection_kind`, `correlation_length_mm` (0.11.0).
+pub const SCHEMA_VERSION: u64 = 10;
 
 fn encode_err(path: &Path, e: impl std::fmt::Display) -> OutputError {
     OutputError::Encode { path: path.to_path_buf(), message: e.to_string() }

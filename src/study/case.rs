@@ -3,6 +3,7 @@
 use super::grid::Case;
 use crate::model::state::State;
 use crate::model::{Model, ModelError};
+pub use crate::output::columns::CaseMetrics;
 use crate::output::parquet::{Cell, HistoryRecord, Record, SCHEMA_VERSION};
 use crate::param::{Kind, SceneKind, Value};
 use crate::post::tension_lines;
@@ -14,100 +15,6 @@ use crate::post::wrinkles::{
 use crate::scene::membrane::{Loading, Membrane};
 use crate::scene::toggle::Toggle;
 use crate::solver::{solve, FactorError, SolveReport};
-
-/// What a case measured (design.md §5.3): the summary columns after the parameters. Units in
-/// the names; a metric that does not apply to the scene is `None` (null), not zero.
-#[derive(Clone, Debug, PartialEq)]
-#[allow(non_snake_case)]
-pub struct CaseMetrics {
-    /// Number of elements.
-    pub n_elements: u64,
-    /// Number of free DOFs.
-    pub n_dofs: u64,
-    /// Converged to the final tolerances.
-    pub converged: bool,
-    /// Outcome name (converged, converged_unstable, step_budget, iteration_cap, wall_clock,
-    /// diverged, factorization_failed, setup_failed).
-    pub outcome: String,
-    /// Converged but the final tangent has negative pivots.
-    pub unstable: Option<bool>,
-    /// DR steps.
-    pub dr_steps: u64,
-    /// Newton iterations.
-    pub nr_iterations: u64,
-    /// Descent iterations (`lbfgs`, `ptc`, `trust_region`).
-    pub descent_iterations: u64,
-    /// Internal-force evaluations.
-    pub residual_evals: u64,
-    /// Tangent assemblies.
-    pub tangent_evals: u64,
-    /// LDLᵀ factorizations.
-    pub factorizations: u64,
-    /// Hybrid: stability-gate checks (included in `factorizations`).
-    pub gate_checks: u64,
-    /// Phase switches of the hybrid.
-    pub switches: u64,
-    /// Negative pivots of the final tangent (null when it could not be factorized).
-    pub negative_pivots: Option<u64>,
-    /// Last residual measure R.
-    pub residual: f64,
-    /// Wall time of the solve, s.
-    pub wall_s: f64,
-    /// Threads that evaluated elements inside this case (`--threads-per-case`); `wall_s` is
-    /// measured with them.
-    pub threads: u64,
-    /// Largest |z| of the deformed sheet, mm (membranes).
-    pub max_abs_w_mm: Option<f64>,
-    /// Crests along the section line (membranes).
-    pub wrinkle_count: Option<u64>,
-    /// Wavelength along the section line, mm (membranes, ≥ 2 crests).
-    pub wavelength_mm: Option<f64>,
-    /// Wrinkled share of the area (membranes).
-    pub wrinkled_fraction: Option<f64>,
-    /// Strain energy, mJ (= N·mm).
-    pub strain_energy_mJ: Option<f64>,
-    /// Apex deflection, downward positive, mm (toggle).
-    pub apex_deflection_mm: Option<f64>,
-    /// Direction of the tension lines (σ₁) at the centre, degrees from x (membranes;
-    /// `post::tension_lines`).
-    pub wrinkle_angle_deg: Option<f64>,
-    /// Tension σ₁ t at the centre, N/mm (membranes).
-    pub wrinkle_tension_N_per_mm: Option<f64>,
-    /// Shear resultant S_xy t at the centre, N/mm (membranes).
-    pub central_shear_N_per_mm: Option<f64>,
-    /// Length of the tension line through the centre, mm (`membrane_tf`).
-    pub tension_line_mm: Option<f64>,
-    /// Tension-field estimate of the wavelength along the section line, mm (`membrane_tf`).
-    pub wavelength_estimate_mm: Option<f64>,
-    /// Tension-field estimate of the wrinkle amplitude, mm (`membrane_tf`).
-    pub amplitude_estimate_mm: Option<f64>,
-    /// Crests along the section line by the prominence rule (`post::wrinkles`; shells).
-    pub crest_count: Option<u64>,
-    /// Of those, the crests in the central half of the line.
-    pub crest_count_central: Option<u64>,
-    /// Distance between central crests of one sign (a wavelength), mm.
-    pub crest_spacing_central_mm: Option<f64>,
-    /// Mean crest height about the mean w over the central half, mm.
-    pub central_amplitude_mm: Option<f64>,
-    /// Dominant wavelength along the section line from its spectrum, mm.
-    pub dominant_wavelength_mm: Option<f64>,
-    /// Direction of the crests in the central region (structure tensor), degrees from x.
-    pub crest_angle_deg: Option<f64>,
-    /// Reaction along x of the moved edge, N (membranes).
-    pub edge_reaction_N: Option<f64>,
-    /// Membrane part of the strain energy, mJ (membranes).
-    pub membrane_energy_mJ: Option<f64>,
-    /// Bending part of the strain energy, mJ (membranes).
-    pub bending_energy_mJ: Option<f64>,
-    /// Cerda & Mahadevan's (2003) wavelength of the stretched sheet, λ = (2π L t)^½ /
-    /// (3(1−ν²)γ)^¼, L = lx, γ = δ/lx, mm: a scaling law to take ratios against (tension).
-    pub cerda_mahadevan_mm: Option<f64>,
-    /// Why the case could not be set up (outcome `setup_failed`), as printed: with the file,
-    /// line and key where the study gives them.
-    pub error: Option<String>,
-    /// `lbfgs` and PTC: escapes from saddles along negative curvature before the end.
-    pub escapes: u64,
-}
 
 impl CaseMetrics {
     /// Set the counts and wall time to what a solve spent.
@@ -130,119 +37,6 @@ impl CaseMetrics {
         row.set_spent(report);
         row
     }
-
-    /// Add what another solve spent (its counts and wall time) to this row's.
-    fn add_spent(&mut self, other: &CaseMetrics) {
-        for (sum, earlier) in [
-            (&mut self.dr_steps, other.dr_steps),
-            (&mut self.nr_iterations, other.nr_iterations),
-            (&mut self.descent_iterations, other.descent_iterations),
-            (&mut self.residual_evals, other.residual_evals),
-            (&mut self.tangent_evals, other.tangent_evals),
-            (&mut self.factorizations, other.factorizations),
-            (&mut self.gate_checks, other.gate_checks),
-            (&mut self.switches, other.switches),
-            (&mut self.escapes, other.escapes),
-        ] {
-            *sum += earlier;
-        }
-        self.wall_s += other.wall_s;
-    }
-
-    /// Nothing measured yet: a case that could not be set up.
-    pub fn setup_failed() -> CaseMetrics {
-        CaseMetrics {
-            n_elements: 0,
-            n_dofs: 0,
-            converged: false,
-            outcome: "setup_failed".into(),
-            unstable: None,
-            dr_steps: 0,
-            nr_iterations: 0,
-            descent_iterations: 0,
-            residual_evals: 0,
-            tangent_evals: 0,
-            factorizations: 0,
-            gate_checks: 0,
-            switches: 0,
-            negative_pivots: None,
-            residual: f64::NAN,
-            wall_s: 0.0,
-            threads: 1,
-            max_abs_w_mm: None,
-            wrinkle_count: None,
-            wavelength_mm: None,
-            wrinkled_fraction: None,
-            strain_energy_mJ: None,
-            apex_deflection_mm: None,
-            wrinkle_angle_deg: None,
-            wrinkle_tension_N_per_mm: None,
-            central_shear_N_per_mm: None,
-            tension_line_mm: None,
-            wavelength_estimate_mm: None,
-            amplitude_estimate_mm: None,
-            crest_count: None,
-            crest_count_central: None,
-            crest_spacing_central_mm: None,
-            central_amplitude_mm: None,
-            dominant_wavelength_mm: None,
-            crest_angle_deg: None,
-            edge_reaction_N: None,
-            membrane_energy_mJ: None,
-            bending_energy_mJ: None,
-            cerda_mahadevan_mm: None,
-            error: None,
-            escapes: 0,
-        }
-    }
-
-    /// The metric columns, in summary order.
-    fn cells(&self) -> Vec<(&'static str, Cell)> {
-        let (u, f) = (|x: u64| Cell::U64(Some(x)), |x: f64| Cell::F64(Some(x)));
-        vec![
-            ("n_elements", u(self.n_elements)),
-            ("n_dofs", u(self.n_dofs)),
-            ("converged", Cell::Bool(Some(self.converged))),
-            ("outcome", Cell::Str(Some(self.outcome.clone()))),
-            ("unstable", Cell::Bool(self.unstable)),
-            ("dr_steps", u(self.dr_steps)),
-            ("nr_iterations", u(self.nr_iterations)),
-            ("descent_iterations", u(self.descent_iterations)),
-            ("residual_evals", u(self.residual_evals)),
-            ("tangent_evals", u(self.tangent_evals)),
-            ("factorizations", u(self.factorizations)),
-            ("gate_checks", u(self.gate_checks)),
-            ("switches", u(self.switches)),
-            ("negative_pivots", Cell::U64(self.negative_pivots)),
-            ("residual", f(self.residual)),
-            ("wall_s", f(self.wall_s)),
-            ("threads", u(self.threads)),
-            ("max_abs_w_mm", Cell::F64(self.max_abs_w_mm)),
-            ("wrinkle_count", Cell::U64(self.wrinkle_count)),
-            ("wavelength_mm", Cell::F64(self.wavelength_mm)),
-            ("wrinkled_fraction", Cell::F64(self.wrinkled_fraction)),
-            ("strain_energy_mJ", Cell::F64(self.strain_energy_mJ)),
-            ("apex_deflection_mm", Cell::F64(self.apex_deflection_mm)),
-            ("wrinkle_angle_deg", Cell::F64(self.wrinkle_angle_deg)),
-            ("wrinkle_tension_N_per_mm", Cell::F64(self.wrinkle_tension_N_per_mm)),
-            ("central_shear_N_per_mm", Cell::F64(self.central_shear_N_per_mm)),
-            ("tension_line_mm", Cell::F64(self.tension_line_mm)),
-            ("wavelength_estimate_mm", Cell::F64(self.wavelength_estimate_mm)),
-            ("amplitude_estimate_mm", Cell::F64(self.amplitude_estimate_mm)),
-            ("crest_count", Cell::U64(self.crest_count)),
-            ("crest_count_central", Cell::U64(self.crest_count_central)),
-            ("crest_spacing_central_mm", Cell::F64(self.crest_spacing_central_mm)),
-            ("central_amplitude_mm", Cell::F64(self.central_amplitude_mm)),
-            ("dominant_wavelength_mm", Cell::F64(self.dominant_wavelength_mm)),
-            ("crest_angle_deg", Cell::F64(self.crest_angle_deg)),
-            ("edge_reaction_N", Cell::F64(self.edge_reaction_N)),
-            ("membrane_energy_mJ", Cell::F64(self.membrane_energy_mJ)),
-            ("bending_energy_mJ", Cell::F64(self.bending_energy_mJ)),
-            ("cerda_mahadevan_mm", Cell::F64(self.cerda_mahadevan_mm)),
-            ("error", Cell::Str(self.error.clone())),
-            ("escapes", u(self.escapes)),
-        ]
-    }
 }
 
 /// The summary row of a case: id and scene, every parameter with a column (null where it does
@@ -258,12 +52,7 @@ pub fn summary_record(case: &Case, metrics: &CaseMetrics) -> Record {
 /// The numeric metric columns, in summary order, without the sizes of the model and the
 /// thread count (what varies from seed to seed and is worth a statistic).
 pub fn metric_columns() -> Vec<&'static str> {
-    CaseMetrics::setup_failed()
-        .cells()
-        .into_iter()
-        .filter(|(k, c)| matches!(c, Cell::F64(_) | Cell::U64(_)) && !matches!(*k, "n_elements" | "n_dofs" | "threads"))
-        .map(|(k, _)| k)
-        .collect()
+    crate::output::columns::statistic_columns()
 }
 
 /// The scene and every parameter with a column (null where it does not apply to the scene),
