@@ -17,9 +17,9 @@
 //!
 //! Tolerances of the census: `[census] energy_tol`, `field_tol` (this module's `PARAMS`).
 
-use super::case::{metric_columns, parameter_cells};
 use super::grid::{fnv1a, Case};
 use super::params::{ENERGY_TOL, FIELD_TOL};
+use super::records::{metric_columns, parameter_cells};
 use super::{Study, StudyError};
 use crate::output::netcdf::{read_fields, write_ensemble, CaseColumn, CaseValue};
 use crate::output::parquet::{self, Cell, Record};

@@ -1,14 +1,18 @@
 //! Studies (design.md §5): TOML study files expanded into a grid of independent cases, run in
 //! a rayon pool, written as NetCDF fields and Parquet summaries.
 
+pub mod build;
 pub mod case;
 pub mod config;
 pub mod ensemble;
 pub mod grid;
+pub mod measure;
 pub mod params;
+pub mod records;
 pub mod registry;
 pub mod report;
 pub mod runner;
+pub mod sequence;
 
 pub use crate::scene::SceneKind;
 pub use config::Study;

@@ -7,7 +7,7 @@
 //! with the smallest `r_tol`; each case's error is ‖u − u_ref‖₂ / ‖u_ref‖₂ over all nodal
 //! displacements, read from the field files.
 
-use super::case::membrane_section;
+use super::build::membrane_section;
 use super::config::Study;
 use super::grid::Case;
 use super::StudyError;

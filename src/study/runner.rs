@@ -16,9 +16,10 @@
 //!                                the case complete for --resume
 //! ```
 
-use super::case::{run_case, summary_record, CaseResult};
+use super::case::{run_case, CaseResult};
 use super::config::Study;
 use super::grid::Case;
+use super::records::summary_record;
 use super::StudyError;
 use crate::output::{self, netcdf, parquet, OutputError};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -160,7 +161,7 @@ fn netcdf_name(column: &str) -> &'static str {
 /// The per-level variables of `fields/<case_id>.path.nc`: the path's rows (`path.parquet`)
 /// with the level and its load as coordinates.
 fn level_columns(case: &Case, path: &[super::case::LevelResult]) -> Vec<netcdf::CaseColumn> {
-    let records = super::case::path_records(case, path);
+    let records = super::records::path_records(case, path);
     let Some(first) = records.first() else { return Vec::new() };
     let load_column = crate::scene::load_param(case.scene).column.unwrap_or("load");
     let load_unit = crate::scene::load_param(case.scene).unit;
@@ -244,7 +245,7 @@ fn write_case(study: &Study, out: &Path, case: &Case, result: &mut CaseResult) -
             });
             write_series(out, id, "pvd", model, levels)?;
         }
-        let mut p = parquet::frame(&super::case::path_records(case, &result.path))
+        let mut p = parquet::frame(&super::records::path_records(case, &result.path))
             .map_err(|e| OutputError::Encode { path: path_file(out, id), message: e.to_string() })?;
         parquet::write(&path_file(out, id), &mut p)?;
     }
@@ -396,7 +397,7 @@ pub fn run(study: &Study, opts: &RunOptions) -> Result<RunStats, StudyError> {
 /// of an empty `summary.parquet` (a shard that selects no case).
 fn template(study: &Study) -> Option<crate::output::parquet::Record> {
     let case = study.cases().into_iter().next()?;
-    Some(super::case::summary_record(&case, &super::case::CaseMetrics::setup_failed()))
+    Some(super::records::summary_record(&case, &super::case::CaseMetrics::setup_failed()))
 }
 
 fn combine(
