@@ -1,7 +1,7 @@
 //! The model: mesh, shell section, DOF map with constraints, loads, and the state.
 
 pub mod dofs;
-pub mod gmsh;
+
 pub mod loads;
 pub mod mesh;
 

@@ -22,6 +22,7 @@ pub mod problem;
 pub mod ptc;
 pub mod quasi_newton;
 pub mod report;
+pub mod saddle;
 pub mod settings;
 pub mod trust_region;
 

@@ -6,9 +6,9 @@
 //! positive definite (its LLᵀ exists: no pivot ≤ 0) and the total potential Π = W − λFᵀu
 //! falls; otherwise Δτ shrinks and the step is tried again. So the iteration descends Π; as Δτ
 //! grows the step becomes Newton's. At R ≤ r_tol the unshifted tangent is factorized: with a
-//! negative pivot the state is a saddle, left along its lowest mode (`descent::escape`, as
-//! `lbfgs` does, and descends again, `descent::EndGame`), so PTC comes to rest only at a
-//! stable equilibrium (or reports the saddle after `descent::MAX_ESCAPES` escapes).
+//! negative pivot the state is a saddle, left along its lowest mode (`saddle::escape`, as
+//! `lbfgs` does, and descends again, `saddle::EndGame`), so PTC comes to rest only at a
+//! stable equilibrium (or reports the saddle after `saddle::MAX_ESCAPES` escapes).
 //!
 //! Step control by the ratio of the actual to the predicted decrease of Π (a trust-region
 //! rule, Conn, Gould & Toint 2000): with K_s Δu = r the quadratic model predicts
@@ -19,11 +19,12 @@
 //! Both, and switched evolution relaxation (Δτ ×‖r_old‖/‖r_new‖, Mulder & van Leer 1985), are
 //! `[solver] ptc_controller`; acceptance is the same for all three (README, PTC controllers).
 
-use super::descent::{definite, dot, settle, tangent_iteration, EndGame, MAX_REJECTIONS};
+use super::descent::{definite, dot, tangent_iteration, MAX_REJECTIONS};
 use super::iteration::{Next, Solver, Step};
 use super::problem::{Counted, Problem};
 use super::report::Outcome;
 use super::report::{Iteration, SolveReport};
+use super::saddle::{settle, EndGame};
 use super::settings::PtcController;
 use crate::model::state::State;
 
@@ -158,7 +159,7 @@ impl<P: Problem> Solver<P> for Ptc {
             // A descent can come to rest next to a saddle (SER did on every case of the
             // controller race; ratio on the toggle's symmetric state past its bifurcation): end
             // only where K has no negative pivot, else leave along the lowest mode, as `lbfgs`
-            // does, and descend again (`descent::settle`). The workspace holds this state's
+            // does, and descend again (`saddle::settle`). The workspace holds this state's
             // tangent (tangent_iteration checked it).
             let r = ev.r().to_vec();
             if settle(ev, state, &r, &mut self.mass, self.mass_safety, self.dtau, &mut self.end, report) {

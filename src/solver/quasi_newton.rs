@@ -19,15 +19,16 @@
 //! (whose dominant eigenvalue 1/(λ_min + σ) belongs to K's lowest eigenpair, λ_min < 0), and
 //! the state moves along ±x (the sign that does not raise Π to first order) by a doubling search
 //! on Π; then the descent goes on (after a saddle found again beside the last one, until it is
-//! at rest: `descent::EndGame`). So the method comes to rest only at a stable equilibrium, or
-//! reports the saddle after `descent::MAX_ESCAPES` escapes (`descent::settle`).
+//! at rest: `saddle::EndGame`). So the method comes to rest only at a stable equilibrium, or
+//! reports the saddle after `saddle::MAX_ESCAPES` escapes (`saddle::settle`).
 
-use super::descent::{dot, factorize_shifted, settle, trial, EndGame, Trial};
+use super::descent::{dot, factorize_shifted, trial, Trial};
 use super::iteration::{Next, Solver, Step};
 use super::problem::{Counted, Problem};
 use super::ptc::{INITIAL_STEP, MAX_STEP};
 use super::report::Outcome;
 use super::report::{Iteration, SolveReport};
+use super::saddle::{settle, EndGame};
 use crate::model::state::State;
 use std::collections::VecDeque;
 

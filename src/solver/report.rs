@@ -186,7 +186,7 @@ pub struct SolveReport {
     /// Hybrid: stability-gate checks of DR states (each one tangent and one factorization,
     /// included in `tangent_evals` and `factorizations`).
     pub gate_checks: usize,
-    /// `lbfgs` and PTC: escapes from saddles along negative curvature (`descent::settle`).
+    /// `lbfgs` and PTC: escapes from saddles along negative curvature (`saddle::settle`).
     pub escapes: usize,
     /// Phase switches (hybrid only).
     pub switches: Vec<Switch>,

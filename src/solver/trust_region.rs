@@ -8,7 +8,7 @@
 //! step's σ and accepted once ‖p‖_M is within [0.8, 1.25]Δ (a loose band: every iteration is a
 //! factorization). Where p stays short of Δ as σ approaches −λ_min (the hard case, and every
 //! saddle where r ≈ 0), the step is completed along the lowest eigenvector
-//! (`descent::lowest_mode`): a step of negative curvature.
+//! (`saddle::lowest_mode`): a step of negative curvature.
 //!
 //! Acceptance by the ratio ρ = ΔΠ / Δm of the actual to the predicted change (pᵀKp by one
 //! product with K): ρ > η = 0.01 accepts; ρ < 0.25 shrinks Δ to ¼‖p‖_M, ρ > 0.75 on the boundary
@@ -17,13 +17,14 @@
 //! otherwise it goes on from the saddle by a step of negative curvature. So, as PTC, it can come
 //! to rest only at a stable equilibrium (or report a saddle when no step lowers Π).
 
-use super::descent::{self, curvature_length, definite, dot, lowest_mode, mass_norm, tangent_iteration, trial};
+use super::descent::{self, curvature_length, definite, dot, mass_norm, tangent_iteration, trial};
 use super::iteration::{Next, Solver, Step};
 use super::linear::Inertia;
 use super::newton::PhaseEnd;
 use super::problem::{Counted, Problem};
 use super::report::{Iteration, SolveReport};
 use super::report::{Outcome, SwitchReason};
+use super::saddle::lowest_mode;
 use crate::model::state::State;
 
 /// ‖p‖_M within these multiples of Δ solves the subproblem.

@@ -213,7 +213,7 @@ impl Checker<'_> {
         let file = self.path.parent().unwrap_or(Path::new(".")).join(name.as_ref());
         let bytes = std::fs::read(&file)
             .map_err(|e| self.err("mesh.file", file_value.span(), format!("{}: {e}", file.display())))?;
-        let mesh = crate::model::gmsh::read(&bytes)
+        let mesh = crate::scene::mesh_file::gmsh::read(&bytes)
             .map_err(|e| self.err("mesh.file", file_value.span(), format!("{}: {e}", file.display())))?;
         let known = |span: std::ops::Range<usize>, key: &str, group: &str| -> Result<(), StudyError> {
             if mesh.groups.contains_key(group) {

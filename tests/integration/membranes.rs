@@ -176,7 +176,7 @@ fn the_central_metrics_of_the_sheared_sheet_agree_with_each_other_and_with_the_t
 /// R <= 1e-10 (step 1 121) is a saddle with 2 shallow negative pivots. Left along its lowest
 /// mode, the state still had R near 1e-11, so the end check came due again after one step:
 /// 20 escapes in 20 steps, and the saddle reported (2 negative pivots, 245.276831 mJ).
-/// `descent::EndGame` makes the descent after a saddle found again beside the last one go on
+/// `saddle::EndGame` makes the descent after a saddle found again beside the last one go on
 /// until it is at rest. The invariant: `lbfgs` ends only on a stable equilibrium, below the
 /// saddle, without giving up. Since 0.9.3 (K kept bit for bit, LLᵀ shifts) the path differs
 /// by round-off and meets saddles after other steps (2 escapes, 2 192 steps), so the test does
@@ -195,7 +195,7 @@ fn lbfgs_leaves_the_shallow_saddle_of_the_sheared_sheet_at_1_mm() {
     assert!(m.converged);
     assert_eq!(m.negative_pivots, Some(0), "a saddle");
     assert!(
-        (m.escapes as usize) < wrinkle::solver::descent::MAX_ESCAPES,
+        (m.escapes as usize) < wrinkle::solver::saddle::MAX_ESCAPES,
         "it gave up on a saddle: {} escapes",
         m.escapes
     );

@@ -286,7 +286,7 @@ fn a_shifted_factorization_leaves_the_tangent_bit_for_bit() {
     assert_eq!(changed, 0, "{changed} tangent entries changed by the shifts");
 }
 
-/// The shift search of an escape (`descent::lowest_mode`): whatever shift it starts from (none,
+/// The shift search of an escape (`saddle::lowest_mode`): whatever shift it starts from (none,
 /// or an earlier escape's, above or below the answer), it must end on the smallest σ = σ₀·4ᵏ
 /// for which K + σM is positive definite, checked against its definition (K + σM definite,
 /// K + σM/4 not) on an indefinite tangent, with that shift's factorization left in the
@@ -294,7 +294,7 @@ fn a_shifted_factorization_leaves_the_tangent_bit_for_bit() {
 /// must cost two factorizations.
 #[test]
 fn an_escapes_shift_search_ends_on_the_smallest_definite_shift_from_any_start() {
-    use wrinkle::solver::descent::lowest_mode;
+    use wrinkle::solver::saddle::lowest_mode;
     use wrinkle::solver::{Counted, Shell};
     let (model, state) = part_relaxed_sheet();
     let (mut ev, mass) = tangent_and_mass(&model, &state);
@@ -356,12 +356,12 @@ fn definiteness_by_cholesky_agrees_with_the_ldlt_inertia_and_its_factor_solves()
     );
 }
 
-/// A descent that gives up on a saddle (`descent::settle` after `MAX_ESCAPES` escapes) must
+/// A descent that gives up on a saddle (`saddle::settle` after `MAX_ESCAPES` escapes) must
 /// report the saddle's inertia, K's negative pivots by Sylvester's law (the LDLᵀ's count), and
 /// leave the state where it was; here on the part-relaxed sheet, whose tangent is indefinite.
 #[test]
 fn a_descent_that_gives_up_on_a_saddle_reports_its_negative_pivots() {
-    use wrinkle::solver::descent::{settle, EndGame, MAX_ESCAPES};
+    use wrinkle::solver::saddle::{settle, EndGame, MAX_ESCAPES};
     use wrinkle::solver::{Outcome, SolveReport};
     let (model, mut state) = part_relaxed_sheet();
     let (mut ev, mut mass) = tangent_and_mass(&model, &state);

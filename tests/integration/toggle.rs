@@ -217,7 +217,7 @@ fn the_descent_methods_leave_the_perfect_toggles_symmetric_saddle_for_a_stable_s
             potential < saddle_potential - 1e-6 * saddle_potential.abs(),
             "{m}: Π fell: {potential} against {saddle_potential}"
         );
-        // L-BFGS and PTC end their descents in `descent::settle`; at R ≈ 0 on the saddle only
+        // L-BFGS and PTC end their descents in `saddle::settle`; at R ≈ 0 on the saddle only
         // an escape moves them, and the report counts it (the trust region steps along
         // negative curvature inside its iteration instead).
         let settles = m.starts_with("lbfgs") || m.starts_with("ptc");

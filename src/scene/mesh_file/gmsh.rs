@@ -202,19 +202,33 @@ fn read_entities(r: &mut Reader) -> Result<Entities, String> {
     Ok(out)
 }
 
+/// An element block of `$Elements`: its entity (dimension, tag), element type, element tags
+/// and connectivity (node tags).
+struct ElementBlock {
+    dim: i64,
+    tag: i64,
+    ty: i64,
+    tags: Vec<u64>,
+    conn: Vec<Vec<u64>>,
+}
+
+/// What the sections of a file hold, as read.
+#[derive(Default)]
+struct Sections {
+    names: HashMap<(i64, i64), String>,
+    entities: Option<Entities>,
+    nodes: Vec<V3>,
+    node_tags: Vec<u64>,
+    /// (entity dim, entity tag, node tags) of every node block.
+    node_blocks: Vec<(i64, i64, Vec<u64>)>,
+    element_blocks: Vec<ElementBlock>,
+    seen_format: bool,
+}
+
 /// Read a MSH 4.1 file's bytes.
 pub fn read(bytes: &[u8]) -> Result<GmshMesh, String> {
     let mut r = Reader { bytes, pos: 0, binary: false };
-    let mut names: HashMap<(i64, i64), String> = HashMap::new();
-    let mut entities: Option<Entities> = None;
-    let mut nodes: Vec<V3> = Vec::new();
-    let mut node_tags: Vec<u64> = Vec::new();
-    // (entity dim, entity tag, node tags) of every node block; (entity dim, entity tag,
-    // element type, element tags, connectivity) of every element block.
-    type ElementBlock = (i64, i64, i64, Vec<u64>, Vec<Vec<u64>>);
-    let mut node_blocks: Vec<(i64, i64, Vec<u64>)> = Vec::new();
-    let mut element_blocks: Vec<ElementBlock> = Vec::new();
-    let mut seen_format = false;
+    let mut s = Sections::default();
     loop {
         r.skip_space();
         if r.pos >= bytes.len() {
@@ -227,175 +241,197 @@ pub fn read(bytes: &[u8]) -> Result<GmshMesh, String> {
                 header.chars().take(40).collect::<String>()
             )));
         };
-        if section != "MeshFormat" && !seen_format {
+        if section != "MeshFormat" && !s.seen_format {
             return Err(r.err("the file does not start with $MeshFormat: not a gmsh MSH file"));
         }
         match section {
-            "MeshFormat" => {
-                let version = r.token()?.to_string();
-                let file_type = r.ascii_int()?;
-                let data_size = r.ascii_int()?;
-                if !version.starts_with("4.1") {
-                    return Err(r.err(format!(
-                        "MSH version {version}: only 4.1 is read (gmsh: -format msh41, or Mesh.MshFileVersion = 4.1)"
-                    )));
-                }
-                if data_size != 8 {
-                    return Err(r.err(format!("data size {data_size}: only 8-byte size_t is read")));
-                }
-                r.binary = match file_type {
-                    0 => false,
-                    1 => true,
-                    t => return Err(r.err(format!("file type {t}: expected 0 (ASCII) or 1 (binary)"))),
-                };
-                if r.binary {
-                    // The integer 1 in binary, right after the line's newline: the byte order.
-                    r.rest_of_line()?;
-                    if i32::from_le_bytes(r.take()?) != 1 {
-                        return Err(r.err("a big-endian binary file: only little-endian is read"));
-                    }
-                }
-                r.end("MeshFormat")?;
-                seen_format = true;
-            }
-            "PhysicalNames" => {
-                // Always ASCII: `dim tag "name"` per line.
-                r.skip_space();
-                let n: usize =
-                    r.rest_of_line()?.trim().parse().map_err(|_| r.err("expected the number of physical names"))?;
-                for _ in 0..n {
-                    r.skip_space();
-                    let line = r.rest_of_line()?;
-                    let mut it = line.splitn(3, char::is_whitespace);
-                    let (Some(d), Some(t), Some(name)) = (it.next(), it.next(), it.next()) else {
-                        return Err(r.err(format!("expected 'dim tag \"name\"', found '{line}'")));
-                    };
-                    let (Ok(d), Ok(t)) = (d.parse::<i64>(), t.parse::<i64>()) else {
-                        return Err(r.err(format!("expected 'dim tag \"name\"', found '{line}'")));
-                    };
-                    names.insert((d, t), name.trim().trim_matches('"').to_string());
-                }
-                let saved = r.binary;
-                r.binary = false;
-                r.end("PhysicalNames")?;
-                r.binary = saved;
-            }
+            "MeshFormat" => mesh_format(&mut r, &mut s)?,
+            "PhysicalNames" => physical_names(&mut r, &mut s)?,
             "Entities" => {
-                entities = Some(read_entities(&mut r)?);
+                s.entities = Some(read_entities(&mut r)?);
                 r.end("Entities")?;
             }
             "PartitionedEntities" => return Err(r.err("a partitioned mesh: save it unpartitioned")),
-            "Nodes" => {
-                let blocks = r.count("numEntityBlocks", 4)?;
-                let total = r.count("numNodes", 8)?;
-                r.size()?;
-                r.size()?;
-                nodes.reserve(total);
-                node_tags.reserve(total);
-                for _ in 0..blocks {
-                    let (dim, tag, parametric) = (r.int()?, r.int()?, r.int()?);
-                    let n = r.count("numNodesInBlock", 8)?;
-                    let tags = (0..n).map(|_| r.size()).collect::<Result<Vec<_>, _>>()?;
-                    let extra = if parametric != 0 { dim.clamp(0, 3) as usize } else { 0 };
-                    for _ in 0..n {
-                        let x = [r.float()?, r.float()?, r.float()?];
-                        for _ in 0..extra {
-                            r.float()?;
-                        }
-                        if !x.iter().all(|v| v.is_finite()) {
-                            return Err(r.err(format!("a node has non-finite coordinates {x:?}")));
-                        }
-                        nodes.push(x);
-                    }
-                    node_tags.extend(&tags);
-                    node_blocks.push((dim, tag, tags));
-                }
-                if nodes.len() != total {
-                    return Err(r.err(format!("$Nodes announces {total} nodes, its blocks hold {}", nodes.len())));
-                }
-                r.end("Nodes")?;
-            }
-            "Elements" => {
-                let blocks = r.count("numEntityBlocks", 4)?;
-                r.count("numElements", 8)?;
-                r.size()?;
-                r.size()?;
-                for _ in 0..blocks {
-                    let (dim, tag, ty) = (r.int()?, r.int()?, r.int()?);
-                    let n = r.count("numElementsInBlock", 8)?;
-                    let nn = nodes_of(ty)
-                        .ok_or_else(|| r.err(format!("element type {ty} is not read (quadrilaterals are type 3)")))?;
-                    let mut etags = Vec::with_capacity(n);
-                    let mut conn = Vec::with_capacity(n);
-                    for _ in 0..n {
-                        etags.push(r.size()?);
-                        conn.push((0..nn).map(|_| r.size()).collect::<Result<Vec<_>, _>>()?);
-                    }
-                    element_blocks.push((dim, tag, ty, etags, conn));
-                }
-                r.end("Elements")?;
-            }
-            other => {
-                // Skip an unknown section (post-processing data, periodic links, …).
-                let marker = format!("$End{other}");
-                let rest = &bytes[r.pos..];
-                let at = rest
-                    .windows(marker.len())
-                    .position(|w| w == marker.as_bytes())
-                    .ok_or_else(|| r.err(format!("${other} has no {marker}")))?;
-                r.pos += at;
-                r.rest_of_line()?;
-            }
+            "Nodes" => node_section(&mut r, &mut s)?,
+            "Elements" => element_section(&mut r, &mut s)?,
+            other => skip_section(&mut r, other)?,
         }
     }
-    if !seen_format {
+    assemble(s)
+}
+
+/// `$MeshFormat`: version 4.1, ASCII or little-endian binary, 8-byte sizes.
+fn mesh_format(r: &mut Reader, s: &mut Sections) -> Result<(), String> {
+    let version = r.token()?.to_string();
+    let file_type = r.ascii_int()?;
+    let data_size = r.ascii_int()?;
+    if !version.starts_with("4.1") {
+        return Err(r.err(format!(
+            "MSH version {version}: only 4.1 is read (gmsh: -format msh41, or Mesh.MshFileVersion = 4.1)"
+        )));
+    }
+    if data_size != 8 {
+        return Err(r.err(format!("data size {data_size}: only 8-byte size_t is read")));
+    }
+    r.binary = match file_type {
+        0 => false,
+        1 => true,
+        t => return Err(r.err(format!("file type {t}: expected 0 (ASCII) or 1 (binary)"))),
+    };
+    if r.binary {
+        // The integer 1 in binary, right after the line's newline: the byte order.
+        r.rest_of_line()?;
+        if i32::from_le_bytes(r.take()?) != 1 {
+            return Err(r.err("a big-endian binary file: only little-endian is read"));
+        }
+    }
+    r.end("MeshFormat")?;
+    s.seen_format = true;
+    Ok(())
+}
+
+/// `$PhysicalNames`, always ASCII: `dim tag "name"` per line.
+fn physical_names(r: &mut Reader, s: &mut Sections) -> Result<(), String> {
+    r.skip_space();
+    let n: usize = r.rest_of_line()?.trim().parse().map_err(|_| r.err("expected the number of physical names"))?;
+    for _ in 0..n {
+        r.skip_space();
+        let line = r.rest_of_line()?;
+        let mut it = line.splitn(3, char::is_whitespace);
+        let (Some(d), Some(t), Some(name)) = (it.next(), it.next(), it.next()) else {
+            return Err(r.err(format!("expected 'dim tag \"name\"', found '{line}'")));
+        };
+        let (Ok(d), Ok(t)) = (d.parse::<i64>(), t.parse::<i64>()) else {
+            return Err(r.err(format!("expected 'dim tag \"name\"', found '{line}'")));
+        };
+        s.names.insert((d, t), name.trim().trim_matches('"').to_string());
+    }
+    let saved = r.binary;
+    r.binary = false;
+    r.end("PhysicalNames")?;
+    r.binary = saved;
+    Ok(())
+}
+
+/// `$Nodes`: blocks of node tags and coordinates (parametric coordinates skipped).
+fn node_section(r: &mut Reader, s: &mut Sections) -> Result<(), String> {
+    let blocks = r.count("numEntityBlocks", 4)?;
+    let total = r.count("numNodes", 8)?;
+    r.size()?;
+    r.size()?;
+    s.nodes.reserve(total);
+    s.node_tags.reserve(total);
+    for _ in 0..blocks {
+        let (dim, tag, parametric) = (r.int()?, r.int()?, r.int()?);
+        let n = r.count("numNodesInBlock", 8)?;
+        let tags = (0..n).map(|_| r.size()).collect::<Result<Vec<_>, _>>()?;
+        let extra = if parametric != 0 { dim.clamp(0, 3) as usize } else { 0 };
+        for _ in 0..n {
+            let x = [r.float()?, r.float()?, r.float()?];
+            for _ in 0..extra {
+                r.float()?;
+            }
+            if !x.iter().all(|v| v.is_finite()) {
+                return Err(r.err(format!("a node has non-finite coordinates {x:?}")));
+            }
+            s.nodes.push(x);
+        }
+        s.node_tags.extend(&tags);
+        s.node_blocks.push((dim, tag, tags));
+    }
+    if s.nodes.len() != total {
+        return Err(r.err(format!("$Nodes announces {total} nodes, its blocks hold {}", s.nodes.len())));
+    }
+    r.end("Nodes")
+}
+
+/// `$Elements`: blocks of element tags and connectivity.
+fn element_section(r: &mut Reader, s: &mut Sections) -> Result<(), String> {
+    let blocks = r.count("numEntityBlocks", 4)?;
+    r.count("numElements", 8)?;
+    r.size()?;
+    r.size()?;
+    for _ in 0..blocks {
+        let (dim, tag, ty) = (r.int()?, r.int()?, r.int()?);
+        let n = r.count("numElementsInBlock", 8)?;
+        let nn =
+            nodes_of(ty).ok_or_else(|| r.err(format!("element type {ty} is not read (quadrilaterals are type 3)")))?;
+        let mut tags = Vec::with_capacity(n);
+        let mut conn = Vec::with_capacity(n);
+        for _ in 0..n {
+            tags.push(r.size()?);
+            conn.push((0..nn).map(|_| r.size()).collect::<Result<Vec<_>, _>>()?);
+        }
+        s.element_blocks.push(ElementBlock { dim, tag, ty, tags, conn });
+    }
+    r.end("Elements")
+}
+
+/// Skip an unknown section (post-processing data, periodic links, …).
+fn skip_section(r: &mut Reader, name: &str) -> Result<(), String> {
+    let marker = format!("$End{name}");
+    let rest = &r.bytes[r.pos..];
+    let at = rest
+        .windows(marker.len())
+        .position(|w| w == marker.as_bytes())
+        .ok_or_else(|| r.err(format!("${name} has no {marker}")))?;
+    r.pos += at;
+    r.rest_of_line()?;
+    Ok(())
+}
+
+/// The mesh from what the sections held: quadrilaterals by node index, the physical groups as
+/// node sets, and the checks that need the whole file.
+fn assemble(s: Sections) -> Result<GmshMesh, String> {
+    if !s.seen_format {
         return Err("empty file: not a gmsh MSH file".into());
     }
-    if nodes.is_empty() {
+    if s.nodes.is_empty() {
         return Err("the file has no $Nodes".into());
     }
-    let index: HashMap<u64, usize> = node_tags.iter().enumerate().map(|(i, &t)| (t, i)).collect();
-    if index.len() != node_tags.len() {
+    let index: HashMap<u64, usize> = s.node_tags.iter().enumerate().map(|(i, &t)| (t, i)).collect();
+    if index.len() != s.node_tags.len() {
         return Err("two nodes have the same tag".into());
     }
     let lookup = |t: u64, e: u64| {
         index.get(&t).copied().ok_or_else(|| format!("element {e} refers to node {t}, which $Nodes does not define"))
     };
-    let entities = entities.unwrap_or_default();
+    let entities = s.entities.unwrap_or_default();
     let group_names = |dim: i64, tag: i64| -> Vec<String> {
         entities
             .get(&(dim, tag))
             .into_iter()
             .flatten()
-            .map(|&p| names.get(&(dim, p)).cloned().unwrap_or_else(|| p.to_string()))
+            .map(|&p| s.names.get(&(dim, p)).cloned().unwrap_or_else(|| p.to_string()))
             .collect()
     };
     let mut quads = Vec::new();
     let mut quad_tags = Vec::new();
     let mut groups: BTreeMap<String, BTreeSet<usize>> = BTreeMap::new();
-    for (dim, tag, ty, etags, conn) in &element_blocks {
-        match (*dim, *ty) {
+    for b in &s.element_blocks {
+        let first = b.tags.first().copied().unwrap_or(0);
+        match (b.dim, b.ty) {
             (2, 3) => {
-                for (e, c) in etags.iter().zip(conn) {
+                for (e, c) in b.tags.iter().zip(&b.conn) {
                     quads.push([lookup(c[0], *e)?, lookup(c[1], *e)?, lookup(c[2], *e)?, lookup(c[3], *e)?]);
                     quad_tags.push(*e);
                 }
             }
-            (2, 2) => return Err(format!("surface {tag} has triangles (element {}): the shell elements are four-node quadrilaterals; recombine in gmsh (Mesh.RecombineAll = 1)", etags.first().copied().unwrap_or(0))),
-            (2, t) => return Err(format!("surface {tag} has elements of type {t} (element {}): only four-node quadrilaterals (type 3) are read; use first-order elements (Mesh.ElementOrder = 1)", etags.first().copied().unwrap_or(0))),
-            (3, _) => return Err(format!("volume {tag} has 3D elements: a membrane mesh has quadrilaterals only")),
+            (2, 2) => return Err(format!("surface {} has triangles (element {first}): the shell elements are four-node quadrilaterals; recombine in gmsh (Mesh.RecombineAll = 1)", b.tag)),
+            (2, t) => return Err(format!("surface {} has elements of type {t} (element {first}): only four-node quadrilaterals (type 3) are read; use first-order elements (Mesh.ElementOrder = 1)", b.tag)),
+            (3, _) => return Err(format!("volume {} has 3D elements: a membrane mesh has quadrilaterals only", b.tag)),
             _ => {}
         }
-        for name in group_names(*dim, *tag) {
+        for name in group_names(b.dim, b.tag) {
             let set = groups.entry(name).or_default();
-            for (e, c) in etags.iter().zip(conn) {
+            for (e, c) in b.tags.iter().zip(&b.conn) {
                 for &t in c {
                     set.insert(lookup(t, *e)?);
                 }
             }
         }
     }
-    for (dim, tag, tags) in &node_blocks {
+    for (dim, tag, tags) in &s.node_blocks {
         for name in group_names(*dim, *tag) {
             groups.entry(name).or_default().extend(tags.iter().map(|t| index[t]));
         }
@@ -403,7 +439,7 @@ pub fn read(bytes: &[u8]) -> Result<GmshMesh, String> {
     if quads.is_empty() {
         return Err("the file has no quadrilaterals (element type 3)".into());
     }
-    let mut used = vec![false; nodes.len()];
+    let mut used = vec![false; s.nodes.len()];
     for q in &quads {
         for &n in q {
             used[n] = true;
@@ -411,12 +447,12 @@ pub fn read(bytes: &[u8]) -> Result<GmshMesh, String> {
     }
     if let Some(i) = used.iter().position(|u| !u) {
         let k = used.iter().filter(|u| !**u).count();
-        return Err(format!("node {} (and {} more) belongs to no quadrilateral: remove unconnected nodes (gmsh: Mesh.SaveAll = 0, or Coherence Mesh)", node_tags[i], k - 1));
+        return Err(format!("node {} (and {} more) belongs to no quadrilateral: remove unconnected nodes (gmsh: Mesh.SaveAll = 0, or Coherence Mesh)", s.node_tags[i], k - 1));
     }
     check_orientation(&quads, &quad_tags)?;
     Ok(GmshMesh {
-        nodes,
-        node_tags,
+        nodes: s.nodes,
+        node_tags: s.node_tags,
         quads,
         quad_tags,
         groups: groups.into_iter().map(|(k, v)| (k, v.into_iter().collect())).collect(),

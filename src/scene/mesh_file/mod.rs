@@ -1,4 +1,4 @@
-//! The user's own membrane (issue 12): `scene = "mesh"`, a gmsh MSH 4.1 file (`model::gmsh`)
+//! The user's own membrane (issue 12): `scene = "mesh"`, a gmsh MSH 4.1 file (`gmsh`)
 //! whose physical groups the study's `[[support]]` and `[[force]]` tables name.
 //!
 //! - Supports hold DOFs of a group's nodes at zero (`fix`) or at a displacement (`displace`,
@@ -16,10 +16,12 @@ use super::imperfection::{Imperfection, ImperfectionMode};
 use crate::element::section::{Material, ShellSection};
 use crate::math::vec3::V3;
 use crate::model::dofs::{UX, UY, UZ};
-use crate::model::gmsh::GmshMesh;
+pub mod gmsh;
+
 use crate::model::state::State;
 use crate::model::{Model, ModelBuilder, ModelError};
 use crate::param::Params;
+use gmsh::GmshMesh;
 use std::path::PathBuf;
 
 /// The DOF names a `[[support]]` may list in `fix` (and `displace` for the translations).
