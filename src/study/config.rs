@@ -6,6 +6,7 @@
 use super::grid::{Axis, Grid};
 use super::StudyError;
 use crate::param::{checks, Kind, ParamDef, Params, Scope, Value};
+use crate::scene::mesh_file::gmsh::GmshMesh;
 use crate::scene::mesh_file::{Force, MeshScene, Support, DOF_NAMES};
 use crate::scene::SceneKind;
 use std::path::{Path, PathBuf};
@@ -191,8 +192,37 @@ impl Checker<'_> {
     /// `[mesh] file`, `[[support]]` and `[[force]]` of a `scene = "mesh"` study: the file read
     /// and checked, every group it names present.
     fn mesh_scene(&self, doc: &DeTable) -> Result<MeshScene, StudyError> {
-        let table = |name: &str| doc.iter().find(|(k, _)| k.get_ref().as_ref() == name).map(|(_, v)| v);
-        let mesh = table("mesh").and_then(|m| match m.get_ref() {
+        let (file, bytes, mesh) = self.mesh_file(doc)?;
+        let tables = MeshTables { checker: self, doc, mesh: &mesh, file: &file };
+        // Errors about the supports as a whole point at the first [[support]].
+        let support_span = doc.iter().find(|(k, _)| k.get_ref().as_ref() == "support").map_or(0..0, |(k, _)| k.span());
+        let supports = tables
+            .entries("support")?
+            .into_iter()
+            .enumerate()
+            .map(|(i, t)| tables.support(i, t, &support_span))
+            .collect::<Result<Vec<_>, _>>()?;
+        if supports.is_empty() {
+            return Err(self.err(
+                "support",
+                support_span,
+                "scene 'mesh' needs at least one [[support]] (a free sheet has rigid-body motions)",
+            ));
+        }
+        let forces = tables
+            .entries("force")?
+            .into_iter()
+            .enumerate()
+            .map(|(i, t)| tables.force(i, t))
+            .collect::<Result<Vec<_>, _>>()?;
+        let scene = MeshScene { hash: super::grid::fnv1a_bytes(&bytes), file, mesh, supports, forces };
+        scene.check().map_err(|e| self.err("support", support_span, format!("{}: {e}", scene.file.display())))?;
+        Ok(scene)
+    }
+
+    /// `[mesh] file`: the file's path (relative to the study file), its bytes and its mesh.
+    fn mesh_file(&self, doc: &DeTable) -> Result<(PathBuf, Vec<u8>, GmshMesh), StudyError> {
+        let mesh = table(doc, "mesh").and_then(|m| match m.get_ref() {
             DeValue::Table(t) => t.iter().find(|(k, _)| k.get_ref().as_ref() == "file").map(|(_, v)| v),
             _ => None,
         });
@@ -215,254 +245,255 @@ impl Checker<'_> {
             .map_err(|e| self.err("mesh.file", file_value.span(), format!("{}: {e}", file.display())))?;
         let mesh = crate::scene::mesh_file::gmsh::read(&bytes)
             .map_err(|e| self.err("mesh.file", file_value.span(), format!("{}: {e}", file.display())))?;
-        let known = |span: std::ops::Range<usize>, key: &str, group: &str| -> Result<(), StudyError> {
-            if mesh.groups.contains_key(group) {
-                return Ok(());
-            }
-            let names: Vec<&str> = mesh.groups.keys().map(String::as_str).collect();
-            Err(self.err(
-                key,
-                span,
-                format!(
-                    "{} has no physical group '{group}' (it has: {})",
-                    file.display(),
-                    if names.is_empty() { "none".to_string() } else { names.join(", ") }
-                ),
-            ))
-        };
-        let entries = |name: &str| -> Result<Vec<&Spanned<DeValue>>, StudyError> {
-            match table(name) {
-                None => Ok(Vec::new()),
-                Some(v) => match v.get_ref() {
-                    DeValue::Array(items) if items.iter().all(|t| matches!(t.get_ref(), DeValue::Table(_))) => {
-                        Ok(items.iter().collect())
-                    }
-                    _ => Err(self.err(name, v.span(), format!("expected [[{name}]] tables"))),
-                },
-            }
-        };
-        let number = |key: &str, v: &Spanned<DeValue>| -> Result<f64, StudyError> {
-            let x = toml_number(v.get_ref()).ok_or_else(|| {
-                self.err(key, v.span(), format!("expected a number, found {}", article(v.get_ref().type_str())))
-            })?;
-            x.filter(|x| x.is_finite()).ok_or_else(|| self.err(key, v.span(), "must be a finite number"))
-        };
-        // Errors about the supports as a whole point at the first [[support]].
-        let support_span = doc.iter().find(|(k, _)| k.get_ref().as_ref() == "support").map_or(0..0, |(k, _)| k.span());
-        let mut supports = Vec::new();
-        for (i, t) in entries("support")?.into_iter().enumerate() {
-            let DeValue::Table(t) = t.get_ref() else { unreachable!("checked above") };
-            let key = |k: &str| format!("support[{}].{k}", i + 1);
-            let (mut group, mut fix, mut displace, mut symmetry) = (None, [false; 5], [None; 3], None);
-            for (k, v) in t.iter() {
-                match k.get_ref().as_ref() {
-                    "group" => match v.get_ref() {
-                        DeValue::String(g) => {
-                            known(v.span(), &key("group"), g)?;
-                            group = Some(g.to_string());
-                        }
-                        other => {
-                            return Err(self.err(
-                                &key("group"),
-                                v.span(),
-                                format!("expected a group name, found {}", article(other.type_str())),
-                            ))
-                        }
-                    },
-                    "fix" => {
-                        let names: Vec<&Spanned<DeValue>> = match v.get_ref() {
-                            DeValue::Array(items) => items.iter().collect(),
-                            _ => vec![v],
-                        };
-                        for n in names {
-                            let DeValue::String(n_str) = n.get_ref() else {
-                                return Err(self.err(
-                                    &key("fix"),
-                                    n.span(),
-                                    "expected \"all\" or a list of: u_x, u_y, u_z, rotations, rot_1, rot_2",
-                                ));
-                            };
-                            match n_str.as_ref() {
-                                "all" => fix = [true; 5],
-                                "rotations" => (fix[3], fix[4]) = (true, true),
-                                other => match DOF_NAMES.iter().position(|d| *d == other) {
-                                    Some(j) => fix[j] = true,
-                                    None => return Err(self.err(&key("fix"), n.span(), format!("unknown DOF '{other}' (expected all, u_x, u_y, u_z, rotations, rot_1, rot_2)"))),
-                                },
-                            }
-                        }
-                    }
-                    "displace" => {
-                        let DeValue::Table(d) = v.get_ref() else {
-                            return Err(self.err(
-                                &key("displace"),
-                                v.span(),
-                                "expected a table such as { u_x = 3.0 } (mm)",
-                            ));
-                        };
-                        for (dk, dv) in d.iter() {
-                            let j = DOF_NAMES[..3].iter().position(|n| *n == dk.get_ref().as_ref()).ok_or_else(|| self.err(&key("displace"), dk.span(), format!("unknown translation '{}' (expected u_x, u_y, u_z; rotations can only be fixed)", dk.get_ref())))?;
-                            displace[j] = Some(number(&key("displace"), dv)?);
-                        }
-                    }
-                    "symmetry" => match v.get_ref() {
-                        DeValue::String(a) if matches!(a.as_ref(), "x" | "y" | "z") => {
-                            symmetry = Some(["x", "y", "z"].iter().position(|n| *n == a.as_ref()).unwrap_or(0))
-                        }
-                        _ => {
-                            return Err(self.err(
-                                &key("symmetry"),
-                                v.span(),
-                                "expected \"x\", \"y\" or \"z\": the global axis normal to the symmetry plane",
-                            ))
-                        }
-                    },
-                    other => {
-                        return Err(self.err(
-                            &key(other),
-                            k.span(),
-                            format!("unknown key '{other}' in [[support]] (expected group, fix, displace, symmetry)"),
-                        ))
-                    }
+        Ok((file, bytes, mesh))
+    }
+}
+
+/// The entry of a top-level key of the study file.
+fn table<'d>(doc: &'d DeTable, name: &str) -> Option<&'d Spanned<DeValue<'d>>> {
+    doc.iter().find(|(k, _)| k.get_ref().as_ref() == name).map(|(_, v)| v)
+}
+
+/// The `[[support]]` and `[[force]]` tables of a mesh file's study, against the file's groups.
+struct MeshTables<'a> {
+    checker: &'a Checker<'a>,
+    doc: &'a DeTable<'a>,
+    mesh: &'a GmshMesh,
+    file: &'a Path,
+}
+
+impl MeshTables<'_> {
+    /// The tables `[[name]]`, in order.
+    fn entries(&self, name: &str) -> Result<Vec<&Spanned<DeValue<'_>>>, StudyError> {
+        match table(self.doc, name) {
+            None => Ok(Vec::new()),
+            Some(v) => match v.get_ref() {
+                DeValue::Array(items) if items.iter().all(|t| matches!(t.get_ref(), DeValue::Table(_))) => {
+                    Ok(items.iter().collect())
                 }
-            }
-            let group = group.ok_or_else(|| self.err(&key("group"), 0..0, "a [[support]] needs a group"))?;
-            if !fix.iter().any(|f| *f) && displace.iter().all(Option::is_none) && symmetry.is_none() {
-                return Err(self.err(
-                    &key("fix"),
-                    support_span.clone(),
-                    format!("support '{group}' holds nothing: give fix, displace or symmetry"),
-                ));
-            }
-            supports.push(Support { group, fix, displace, symmetry });
+                _ => Err(self.checker.err(name, v.span(), format!("expected [[{name}]] tables"))),
+            },
         }
-        if supports.is_empty() {
-            return Err(self.err(
-                "support",
-                support_span,
-                "scene 'mesh' needs at least one [[support]] (a free sheet has rigid-body motions)",
-            ));
+    }
+
+    /// A group the file has.
+    fn known(&self, span: std::ops::Range<usize>, key: &str, group: &str) -> Result<(), StudyError> {
+        if self.mesh.groups.contains_key(group) {
+            return Ok(());
         }
-        let mut forces = Vec::new();
-        for (i, t) in entries("force")?.into_iter().enumerate() {
-            let DeValue::Table(t) = t.get_ref() else { unreachable!("checked above") };
-            let key = |k: &str| format!("force[{}].{k}", i + 1);
-            let (mut group, mut value, mut scaled) = (None, None, true);
-            for (k, v) in t.iter() {
-                match (k.get_ref().as_ref(), v.get_ref()) {
-                    ("scaled", DeValue::Boolean(b)) => scaled = *b,
-                    ("scaled", _) => {
-                        return Err(self.err(
-                            &key("scaled"),
-                            v.span(),
-                            "expected a boolean (false: the force is not multiplied by the load factor)",
-                        ))
-                    }
-                    ("group", DeValue::String(g)) => {
-                        known(v.span(), &key("group"), g)?;
+        let names: Vec<&str> = self.mesh.groups.keys().map(String::as_str).collect();
+        Err(self.checker.err(
+            key,
+            span,
+            format!(
+                "{} has no physical group '{group}' (it has: {})",
+                self.file.display(),
+                if names.is_empty() { "none".to_string() } else { names.join(", ") }
+            ),
+        ))
+    }
+
+    /// A finite number.
+    fn number(&self, key: &str, v: &Spanned<DeValue>) -> Result<f64, StudyError> {
+        let x = toml_number(v.get_ref()).ok_or_else(|| {
+            self.checker.err(key, v.span(), format!("expected a number, found {}", article(v.get_ref().type_str())))
+        })?;
+        x.filter(|x| x.is_finite()).ok_or_else(|| self.checker.err(key, v.span(), "must be a finite number"))
+    }
+
+    /// `[[support]]` number i + 1.
+    fn support(
+        &self,
+        i: usize,
+        t: &Spanned<DeValue>,
+        support_span: &std::ops::Range<usize>,
+    ) -> Result<Support, StudyError> {
+        let c = self.checker;
+        let DeValue::Table(t) = t.get_ref() else { unreachable!("checked by entries") };
+        let key = |k: &str| format!("support[{}].{k}", i + 1);
+        let (mut group, mut fix, mut displace, mut symmetry) = (None, [false; 5], [None; 3], None);
+        for (k, v) in t.iter() {
+            match k.get_ref().as_ref() {
+                "group" => match v.get_ref() {
+                    DeValue::String(g) => {
+                        self.known(v.span(), &key("group"), g)?;
                         group = Some(g.to_string());
                     }
-                    ("value", DeValue::Array(items)) if items.len() == 3 => {
-                        value = Some([
-                            number(&key("value"), &items[0])?,
-                            number(&key("value"), &items[1])?,
-                            number(&key("value"), &items[2])?,
-                        ])
-                    }
-                    ("group" | "value", _) => {
-                        return Err(self.err(
-                            &key(k.get_ref()),
+                    other => {
+                        return Err(c.err(
+                            &key("group"),
                             v.span(),
-                            "expected group = \"name\" and value = [f_x, f_y, f_z] (N)",
+                            format!("expected a group name, found {}", article(other.type_str())),
                         ))
                     }
-                    (other, _) => {
-                        return Err(self.err(
-                            &key(other),
-                            k.span(),
-                            format!("unknown key '{other}' in [[force]] (expected group, value, scaled)"),
-                        ))
-                    }
-                }
-            }
-            let group = group.ok_or_else(|| self.err(&key("group"), 0..0, "a [[force]] needs a group"))?;
-            let value =
-                value.ok_or_else(|| self.err(&key("value"), 0..0, "a [[force]] needs value = [f_x, f_y, f_z] (N)"))?;
-            forces.push(Force { group, value, scaled });
-        }
-        let scene = MeshScene { hash: super::grid::fnv1a_bytes(&bytes), file, mesh, supports, forces };
-        scene.check().map_err(|e| self.err("support", support_span, format!("{}: {e}", scene.file.display())))?;
-        Ok(scene)
-    }
-}
-
-/// A TOML float or integer as f64: None when it is neither, Some(None) when unreadable.
-fn toml_number(v: &DeValue) -> Option<Option<f64>> {
-    match v {
-        DeValue::Float(f) => Some(f.as_str().replace('_', "").parse::<f64>().ok()),
-        DeValue::Integer(i) => Some(i64::from_str_radix(i.as_str(), i.radix()).ok().map(|n| n as f64)),
-        _ => None,
-    }
-}
-
-/// "a string", "an integer", … for a TOML type name.
-fn article(type_str: &str) -> String {
-    if type_str.starts_with(['a', 'e', 'i', 'o', 'u']) {
-        format!("an {type_str}")
-    } else {
-        format!("a {type_str}")
-    }
-}
-
-/// The scenes a parameter applies to, for messages.
-fn scenes_of(def: &ParamDef) -> String {
-    SceneKind::ALL.into_iter().filter(|s| (def.applies)(*s)).map(SceneKind::name).collect::<Vec<_>>().join(", ")
-}
-
-impl Study {
-    /// Read and validate a study file.
-    pub fn load(path: &Path) -> Result<Study, StudyError> {
-        let bytes =
-            std::fs::read(path).map_err(|e| StudyError::Io { path: path.to_path_buf(), message: e.to_string() })?;
-        let text = String::from_utf8(bytes).map_err(|e| {
-            let at = e.utf8_error().valid_up_to();
-            let line = line_of(std::str::from_utf8(&e.as_bytes()[..at]).unwrap_or(""), at);
-            StudyError::Parse { path: path.to_path_buf(), line, message: format!("not UTF-8 text (byte {at})") }
-        })?;
-        Study::parse(&text, path)
-    }
-
-    /// Validate study text (`path` names it in errors).
-    pub fn parse(text: &str, path: &Path) -> Result<Study, StudyError> {
-        let doc = DeTable::parse(text).map_err(|e| {
-            let mut message = e.message().trim().to_string();
-            // The parser's "duplicate key" does not say which: name it from the span.
-            if let Some(span) = e
-                .span()
-                .filter(|sp| sp.end <= text.len() && text.is_char_boundary(sp.start) && text.is_char_boundary(sp.end))
-            {
-                let key = text[span].trim();
-                if message.contains("duplicate") && !key.is_empty() && key.len() < 100 && !key.contains('\n') {
-                    let table = text[..e.span().map_or(0, |s| s.start)].lines().rev().find_map(|l| {
-                        l.trim()
-                            .strip_prefix('[')
-                            .and_then(|t| t.split(']').next())
-                            .map(|t| t.trim().trim_matches('[').to_string())
-                    });
-                    message = match table {
-                        Some(t) if !key.starts_with('[') => format!("{message} '{t}.{key}'"),
-                        _ => format!("{message} '{key}'"),
+                },
+                "fix" => self.fix(&key("fix"), v, &mut fix)?,
+                "displace" => {
+                    let DeValue::Table(d) = v.get_ref() else {
+                        return Err(c.err(&key("displace"), v.span(), "expected a table such as { u_x = 3.0 } (mm)"));
                     };
+                    for (dk, dv) in d.iter() {
+                        let j = DOF_NAMES[..3].iter().position(|n| *n == dk.get_ref().as_ref()).ok_or_else(|| {
+                            c.err(
+                                &key("displace"),
+                                dk.span(),
+                                format!(
+                                    "unknown translation '{}' (expected u_x, u_y, u_z; rotations can only be fixed)",
+                                    dk.get_ref()
+                                ),
+                            )
+                        })?;
+                        displace[j] = Some(self.number(&key("displace"), dv)?);
+                    }
+                }
+                "symmetry" => match v.get_ref() {
+                    DeValue::String(a) if matches!(a.as_ref(), "x" | "y" | "z") => {
+                        symmetry = Some(["x", "y", "z"].iter().position(|n| *n == a.as_ref()).unwrap_or(0))
+                    }
+                    _ => {
+                        return Err(c.err(
+                            &key("symmetry"),
+                            v.span(),
+                            "expected \"x\", \"y\" or \"z\": the global axis normal to the symmetry plane",
+                        ))
+                    }
+                },
+                other => {
+                    return Err(c.err(
+                        &key(other),
+                        k.span(),
+                        format!("unknown key '{other}' in [[support]] (expected group, fix, displace, symmetry)"),
+                    ))
                 }
             }
-            StudyError::Parse {
-                path: path.to_path_buf(),
-                line: e.span().map_or(0, |s| line_of(text, s.start)),
-                message,
+        }
+        let group = group.ok_or_else(|| c.err(&key("group"), 0..0, "a [[support]] needs a group"))?;
+        if !fix.iter().any(|f| *f) && displace.iter().all(Option::is_none) && symmetry.is_none() {
+            return Err(c.err(
+                &key("fix"),
+                support_span.clone(),
+                format!("support '{group}' holds nothing: give fix, displace or symmetry"),
+            ));
+        }
+        Ok(Support { group, fix, displace, symmetry })
+    }
+
+    /// A support's `fix`: "all" or a list of DOF names.
+    fn fix(&self, key: &str, v: &Spanned<DeValue>, fix: &mut [bool; 5]) -> Result<(), StudyError> {
+        let names: Vec<&Spanned<DeValue>> = match v.get_ref() {
+            DeValue::Array(items) => items.iter().collect(),
+            _ => vec![v],
+        };
+        for n in names {
+            let DeValue::String(n_str) = n.get_ref() else {
+                return Err(self.checker.err(
+                    key,
+                    n.span(),
+                    "expected \"all\" or a list of: u_x, u_y, u_z, rotations, rot_1, rot_2",
+                ));
+            };
+            match n_str.as_ref() {
+                "all" => *fix = [true; 5],
+                "rotations" => (fix[3], fix[4]) = (true, true),
+                other => match DOF_NAMES.iter().position(|d| *d == other) {
+                    Some(j) => fix[j] = true,
+                    None => {
+                        return Err(self.checker.err(
+                            key,
+                            n.span(),
+                            format!("unknown DOF '{other}' (expected all, u_x, u_y, u_z, rotations, rot_1, rot_2)"),
+                        ))
+                    }
+                },
             }
-        })?;
-        let c = Checker { path, text };
-        let doc = doc.get_ref();
+        }
+        Ok(())
+    }
+
+    /// `[[force]]` number i + 1.
+    fn force(&self, i: usize, t: &Spanned<DeValue>) -> Result<Force, StudyError> {
+        let c = self.checker;
+        let DeValue::Table(t) = t.get_ref() else { unreachable!("checked by entries") };
+        let key = |k: &str| format!("force[{}].{k}", i + 1);
+        let (mut group, mut value, mut scaled) = (None, None, true);
+        for (k, v) in t.iter() {
+            match (k.get_ref().as_ref(), v.get_ref()) {
+                ("scaled", DeValue::Boolean(b)) => scaled = *b,
+                ("scaled", _) => {
+                    return Err(c.err(
+                        &key("scaled"),
+                        v.span(),
+                        "expected a boolean (false: the force is not multiplied by the load factor)",
+                    ))
+                }
+                ("group", DeValue::String(g)) => {
+                    self.known(v.span(), &key("group"), g)?;
+                    group = Some(g.to_string());
+                }
+                ("value", DeValue::Array(items)) if items.len() == 3 => {
+                    value = Some([
+                        self.number(&key("value"), &items[0])?,
+                        self.number(&key("value"), &items[1])?,
+                        self.number(&key("value"), &items[2])?,
+                    ])
+                }
+                ("group" | "value", _) => {
+                    return Err(c.err(
+                        &key(k.get_ref()),
+                        v.span(),
+                        "expected group = \"name\" and value = [f_x, f_y, f_z] (N)",
+                    ))
+                }
+                (other, _) => {
+                    return Err(c.err(
+                        &key(other),
+                        k.span(),
+                        format!("unknown key '{other}' in [[force]] (expected group, value, scaled)"),
+                    ))
+                }
+            }
+        }
+        let group = group.ok_or_else(|| c.err(&key("group"), 0..0, "a [[force]] needs a group"))?;
+        let value = value.ok_or_else(|| c.err(&key("value"), 0..0, "a [[force]] needs value = [f_x, f_y, f_z] (N)"))?;
+        Ok(Force { group, value, scaled })
+    }
+}
+
+/// A parameter the file gives: its declaration, its values, their span.
+type Given = (&'static ParamDef, Vec<Value>, std::ops::Range<usize>);
+
+/// The study file as a spanned TOML document; a parse error names the file, the line and, for a
+/// duplicate key, the key.
+fn parse_document<'t>(text: &'t str, path: &Path) -> Result<Spanned<DeTable<'t>>, StudyError> {
+    DeTable::parse(text).map_err(|e| {
+        let mut message = e.message().trim().to_string();
+        // The parser's "duplicate key" does not say which: name it from the span.
+        if let Some(span) = e
+            .span()
+            .filter(|sp| sp.end <= text.len() && text.is_char_boundary(sp.start) && text.is_char_boundary(sp.end))
+        {
+            let key = text[span].trim();
+            if message.contains("duplicate") && !key.is_empty() && key.len() < 100 && !key.contains('\n') {
+                let table = text[..e.span().map_or(0, |s| s.start)].lines().rev().find_map(|l| {
+                    l.trim()
+                        .strip_prefix('[')
+                        .and_then(|t| t.split(']').next())
+                        .map(|t| t.trim().trim_matches('[').to_string())
+                });
+                message = match table {
+                    Some(t) if !key.starts_with('[') => format!("{message} '{t}.{key}'"),
+                    _ => format!("{message} '{key}'"),
+                };
+            }
+        }
+        StudyError::Parse { path: path.to_path_buf(), line: e.span().map_or(0, |s| line_of(text, s.start)), message }
+    })
+}
+
+impl Checker<'_> {
+    /// `name` (a usable folder name) and `scene`.
+    fn header(&self, doc: &DeTable) -> Result<(String, SceneKind), StudyError> {
+        let (path, c) = (self.path, self);
         let top = |key: &str| doc.iter().find(|(k, _)| k.get_ref().as_ref() == key);
         let text_of = |key: &str| -> Result<(String, std::ops::Range<usize>), StudyError> {
             let (_, v) = top(key).ok_or_else(|| StudyError::Invalid {
@@ -488,11 +519,23 @@ impl Study {
         }
         let (scene_name, scene_span) = text_of("scene")?;
         let scene: SceneKind = scene_name.parse().map_err(|m: String| c.err("scene", scene_span, m))?;
-        let registry = crate::study::registry::registry();
+        Ok((name, scene))
+    }
+
+    /// The values the file gives, per registered parameter with their span, each checked;
+    /// and `[mesh] element_size` when given.
+    #[allow(clippy::type_complexity)]
+    fn given(
+        &self,
+        doc: &DeTable,
+        scene: SceneKind,
+        registry: &[&'static ParamDef],
+    ) -> Result<(Vec<Given>, Option<(Vec<f64>, std::ops::Range<usize>)>), StudyError> {
+        let c = self;
 
         // Every key of the file is either a registered parameter, `element_size` or a
         // top-level string; the values are kept per parameter with their spans.
-        let mut given: Vec<(&'static ParamDef, Vec<Value>, std::ops::Range<usize>)> = Vec::new();
+        let mut given: Vec<Given> = Vec::new();
         let mut element_size: Option<(Vec<f64>, std::ops::Range<usize>)> = None;
         for (k, v) in doc.iter() {
             let table = k.get_ref().as_ref();
@@ -559,7 +602,12 @@ impl Study {
             }
         }
 
-        // A path sets the case's δ or P (its last level): both given would contradict.
+        Ok((given, element_size))
+    }
+
+    /// A path sets the case's δ or P (its last level): both given would contradict.
+    fn check_load_and_path(&self, given: &[Given], scene: SceneKind) -> Result<(), StudyError> {
+        let c = self;
         let load_def = crate::scene::load_param(scene);
         if let (Some(_), Some((_, _, span))) = (
             given.iter().find(|(d, _, _)| std::ptr::eq(*d, &crate::scene::PATH)),
@@ -576,8 +624,21 @@ impl Study {
             ));
         }
 
-        // The grid: one axis per case-scope parameter in registry order; parameters sharing
-        // an axis name (the mesh) form one axis, a product of their lists or `element_size`.
+        Ok(())
+    }
+
+    /// The grid: one axis per case-scope parameter in registry order; parameters sharing an
+    /// axis name (the mesh) form one axis, a product of their lists or `element_size`. Also the
+    /// base parameters (defaults and study-wide values) and the element sizes given.
+    #[allow(clippy::type_complexity)]
+    fn grid(
+        &self,
+        given: &[Given],
+        element_size: Option<(Vec<f64>, std::ops::Range<usize>)>,
+        scene: SceneKind,
+        registry: &[&'static ParamDef],
+    ) -> Result<(Grid, Params, Option<Vec<f64>>), StudyError> {
+        let c = self;
         let mut base = super::registry::defaults(scene);
         for (def, values, _) in given.iter().filter(|(d, _, _)| d.scope == Scope::Study) {
             base.set(def, values[0]);
@@ -624,13 +685,24 @@ impl Study {
         grid.count().ok_or_else(|| {
             c.err("grid", 0..0, format!("the grid has more than the {MAX_CASES} cases a study may have"))
         })?;
-        // A non-default value that no case can use (e.g. a line search without the hybrid)
-        // would silently vanish from the grid: an error instead.
-        let cases = grid.expand(&base, None);
+        Ok((grid, base, sizes_given))
+    }
+
+    /// A non-default value that no case can use (e.g. a line search without the hybrid) would
+    /// silently vanish from the grid: an error instead.
+    fn check_every_value_used(
+        &self,
+        grid: &Grid,
+        base: &Params,
+        given: &[Given],
+        registry: &[&'static ParamDef],
+    ) -> Result<(), StudyError> {
+        let c = self;
+        let cases = grid.expand(base, None);
         // Name the dependent key: a key's relevance depends on keys declared before it (the
         // line search and the relaxation on the method), so the last one in registry order.
         let position = |d: &ParamDef| registry.iter().position(|r| std::ptr::eq(*r, d)).unwrap_or(0);
-        let mut by_dependence: Vec<&(&'static ParamDef, Vec<Value>, std::ops::Range<usize>)> = given.iter().collect();
+        let mut by_dependence: Vec<&Given> = given.iter().collect();
         by_dependence.sort_by_key(|(d, _, _)| std::cmp::Reverse(position(d)));
         for (def, values, span) in by_dependence {
             let default = base.value(def);
@@ -645,6 +717,57 @@ impl Study {
                 ));
             }
         }
+        Ok(())
+    }
+}
+
+/// A TOML float or integer as f64: None when it is neither, Some(None) when unreadable.
+fn toml_number(v: &DeValue) -> Option<Option<f64>> {
+    match v {
+        DeValue::Float(f) => Some(f.as_str().replace('_', "").parse::<f64>().ok()),
+        DeValue::Integer(i) => Some(i64::from_str_radix(i.as_str(), i.radix()).ok().map(|n| n as f64)),
+        _ => None,
+    }
+}
+
+/// "a string", "an integer", … for a TOML type name.
+fn article(type_str: &str) -> String {
+    if type_str.starts_with(['a', 'e', 'i', 'o', 'u']) {
+        format!("an {type_str}")
+    } else {
+        format!("a {type_str}")
+    }
+}
+
+/// The scenes a parameter applies to, for messages.
+fn scenes_of(def: &ParamDef) -> String {
+    SceneKind::ALL.into_iter().filter(|s| (def.applies)(*s)).map(SceneKind::name).collect::<Vec<_>>().join(", ")
+}
+
+impl Study {
+    /// Read and validate a study file.
+    pub fn load(path: &Path) -> Result<Study, StudyError> {
+        let bytes =
+            std::fs::read(path).map_err(|e| StudyError::Io { path: path.to_path_buf(), message: e.to_string() })?;
+        let text = String::from_utf8(bytes).map_err(|e| {
+            let at = e.utf8_error().valid_up_to();
+            let line = line_of(std::str::from_utf8(&e.as_bytes()[..at]).unwrap_or(""), at);
+            StudyError::Parse { path: path.to_path_buf(), line, message: format!("not UTF-8 text (byte {at})") }
+        })?;
+        Study::parse(&text, path)
+    }
+
+    /// Validate study text (`path` names it in errors).
+    pub fn parse(text: &str, path: &Path) -> Result<Study, StudyError> {
+        let doc = parse_document(text, path)?;
+        let c = Checker { path, text };
+        let doc = doc.get_ref();
+        let (name, scene) = c.header(doc)?;
+        let registry = crate::study::registry::registry();
+        let (given, element_size) = c.given(doc, scene, &registry)?;
+        c.check_load_and_path(&given, scene)?;
+        let (grid, base, sizes_given) = c.grid(&given, element_size, scene, &registry)?;
+        c.check_every_value_used(&grid, &base, &given, &registry)?;
         if base.usize(&VTU_STRIDE) > 0 && !base.bool(&VTU) {
             let span = given.iter().find(|(d, _, _)| std::ptr::eq(*d, &VTU_STRIDE)).map_or(0..0, |(_, _, s)| s.clone());
             return Err(c.err("output.vtu_stride", span, "writes ParaView files: it needs [output] vtu = true"));
