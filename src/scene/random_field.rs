@@ -62,12 +62,16 @@ impl RandomField {
     }
 }
 
+/// A line of held edges: its unit direction, its offset along the normal, and the intervals
+/// along it that the edges cover.
+type HeldLine = ([f64; 2], f64, Vec<(f64, f64)>);
+
 /// The edges where the sheet is held out of plane, as maximal straight segments in the xy
 /// plane: element edges with both nodes held, merged where they lie on one line and touch, so
 /// that nested meshes of one sheet give the same segments.
 pub fn held_edges(nodes: &[V3], elements: &[[usize; 4]], free: &[bool]) -> Vec<[[f64; 2]; 2]> {
-    // Each edge on its line: (unit direction, offset along the normal, interval along it).
-    let mut lines: Vec<([f64; 2], f64, Vec<(f64, f64)>)> = Vec::new();
+    // Each edge on its line: (unit direction, offset along the normal, intervals along it).
+    let mut lines: Vec<HeldLine> = Vec::new();
     let scale = nodes.iter().fold(0.0f64, |m, x| m.max(x[0].abs()).max(x[1].abs())).max(1.0);
     let tol = 1e-9 * scale;
     for conn in elements {
