@@ -103,7 +103,7 @@ fn a_coarse_sheared_sheet_wrinkles_and_the_methods_agree() {
 }
 
 /// In tension DR first creeps to the flat, unstable equilibrium, where the loose tolerances
-/// hold; the hybrid's stability gate (`SolverSettings::stability_gate`) keeps Newton from
+/// hold; the hybrid's stability gate (`HybridSettings::start`, `NewtonStart::StabilityGate`) keeps Newton from
 /// starting there again, which is what makes it cheaper than kinetic DR here (measured 1485
 /// against 2137 residual evaluations; 2146 without the gate).
 #[test]

@@ -44,8 +44,10 @@ fn summary_without_wall_time(dir: &Path) -> polars::prelude::DataFrame {
 
 /// Items 1 and 2: a worker waiting inside the Parquet writer ran the next case on its own
 /// stack, so 2 500 cases at `--jobs 1` overflowed it, and finished cases were not written
-/// until the nested ones returned. 2 500 one-element cases now complete, each written.
+/// until the nested ones returned. 2 500 one-element cases now complete, each written. Slow
+/// tier (about 2 minutes): `cargo test --release -- --ignored 2500`.
 #[test]
+#[ignore = "slow tier: about 2 minutes"]
 fn a_study_of_2500_cases_completes_at_one_job_without_overflowing_the_stack() {
     let out = tmp("many");
     let text = "name = \"many\"\nscene = \"toggle\"\n[mesh]\nnx = 1\n[load]\nP = 100.0\n[imperfection]\nantisymmetric = { A }\n[solver]\nmethod = \"kinetic\"\nmax_steps = 20\n[output]\nfields = false\nhistory = false\n"

@@ -11,61 +11,36 @@
 //! Values live in `tests/data/*.csv` (copies of the shared reference tables).
 
 use wrinkle::element::ElementKind;
-use wrinkle::verify::{cantilever, hemisphere, patch, scordelis_lo, Row, VerifyError};
+use wrinkle::verify::{cantilever, scordelis_lo, Row, VerifyError};
 
 fn check(rows: Result<Vec<Row>, VerifyError>, expected_rows: usize) {
     let rows = rows.expect("benchmark evaluates");
     assert_eq!(rows.len(), expected_rows, "every reference value is compared");
+    let failed: Vec<&Row> = rows.iter().filter(|r| !r.pass()).collect();
+    assert!(failed.is_empty(), "failed rows: {failed:#?}");
+}
+
+/// Every row of `wrinkle verify` (the set CI computes once): each benchmark compares every
+/// reference value of its table, and every row that counts passes.
+#[test]
+fn every_verification_row_passes() {
+    let rows = wrinkle::verify::run_all();
     for r in &rows {
         eprintln!(
             "{} | {} | ref {} | got {} | err {:.3e} | tol {}",
             r.benchmark, r.quantity, r.reference, r.computed, r.rel_error, r.tolerance
         );
     }
-    let failed: Vec<&Row> = rows.iter().filter(|r| !r.pass()).collect();
+    let expected =
+        [("roll-up", 8), ("end shear", 8), ("hemisphere", 8), ("Scordelis", 1), ("pinched", 2), ("patch", 2)];
+    for (name, per_kind) in expected {
+        for kind in ElementKind::SHELLS {
+            let n = rows.iter().filter(|r| r.benchmark.contains(name) && r.benchmark.contains(kind.name())).count();
+            assert!(n >= per_kind, "{name} [{}]: {n} rows, expected at least {per_kind}", kind.name());
+        }
+    }
+    let failed: Vec<&Row> = rows.iter().filter(|r| r.counts() && !r.pass()).collect();
     assert!(failed.is_empty(), "failed rows: {failed:#?}");
-}
-
-#[test]
-fn roll_up() {
-    for f in ElementKind::SHELLS {
-        check(cantilever::roll_up(f), 8);
-    }
-}
-
-#[test]
-fn end_shear() {
-    for f in ElementKind::SHELLS {
-        check(cantilever::end_shear(f), 8);
-    }
-}
-
-#[test]
-fn hemisphere_18deg_hole() {
-    for f in ElementKind::SHELLS {
-        check(hemisphere::sze_hemisphere(f), 8);
-    }
-}
-
-#[test]
-fn scordelis_lo() {
-    for f in ElementKind::SHELLS {
-        check(scordelis_lo::scordelis_lo(f), 1);
-    }
-}
-
-#[test]
-fn pinched_hemisphere() {
-    for f in ElementKind::SHELLS {
-        check(hemisphere::pinched_hemisphere(f), 2);
-    }
-}
-
-#[test]
-fn membrane_patch() {
-    for f in ElementKind::SHELLS {
-        check(patch::membrane_patch(f), 2);
-    }
 }
 
 #[test]
@@ -92,27 +67,40 @@ fn the_roll_up_error_falls_with_the_square_of_the_element_size() {
     assert!((e16 - 0.027).abs() < 0.002, "16 x 1: {e16}");
 }
 
-/// The corrugation table of issue 9 (both formulations, 0°, 30°, 45°, 3.5 / 7 / 14 elements
-/// per wavelength). Paper-scale: run it with `cargo test --release -- --ignored corrugation`.
+/// The corrugation table (design.md §2.1a), against what a wrong element breaks: along the
+/// mesh lines MITC4 stores (almost) no membrane energy and converges to pure bending as h² (observed
+/// order between 7 and 14 elements per wavelength in [1.7, 2.5]); at 45° its spurious
+/// membrane energy falls as h⁴ (strain O(h²); order in [3.5, 5]) and is more than a quarter
+/// of the bending energy at 7 elements per wavelength (locking); the first measurement's
+/// W / W_bend (1.07, 1.016; 1.30, 1.006 at 7 and 14) within 2 %; `mitc4_rm` at 45° within 8 %
+/// of pure bending at 7 and 14, with a membrane part below 1 % of it. (Seconds.)
+
 #[test]
-#[ignore = "about a minute: the full table for the README"]
 fn corrugation_table() {
     use wrinkle::verify::corrugation::evaluate;
-    for f in ElementKind::SHELLS {
-        for angle in [0.0, 30.0, 45.0] {
-            for n in [14, 28, 56] {
-                let c = evaluate(n, angle, f).unwrap();
-                eprintln!(
-                    "| {} | {angle} | {} | {:.4} | {:.4} | {:.4} | {:.4} |",
-                    f.name(),
-                    c.per_wavelength,
-                    c.total,
-                    c.parts[0],
-                    c.parts[1],
-                    c.parts[2]
-                );
-            }
-        }
+    let order = |coarse: f64, fine: f64| (coarse / fine).log2();
+    let at = |n, angle, kind| {
+        let c = evaluate(n, angle, kind).unwrap();
+        eprintln!("| {} | {angle} | {} | {:.4} ({:.4}) |", kind.name(), c.per_wavelength, c.total, c.parts[0]);
+        c
+    };
+    let (a7, a14) = (at(28, 0.0, ElementKind::Mitc4), at(56, 0.0, ElementKind::Mitc4));
+    // The table gives 0.0000: below 5e-5 of the bending energy (measured 2.4e-6 and 3.3e-6).
+    assert!(
+        a7.parts[0].abs() < 5e-5 && a14.parts[0].abs() < 5e-5,
+        "membrane energy along the mesh lines: {a7:?} {a14:?}"
+    );
+    let p = order(a7.total - 1.0, a14.total - 1.0);
+    assert!((1.7..=2.5).contains(&p), "MITC4 at 0 deg: order {p}");
+    let (d7, d14) = (at(28, 45.0, ElementKind::Mitc4), at(56, 45.0, ElementKind::Mitc4));
+    let q = order(d7.parts[0], d14.parts[0]);
+    assert!((3.5..=5.0).contains(&q) && d7.parts[0] > 0.25, "MITC4 at 45 deg: order {q}, {d7:?}");
+    for (got, first) in [(a7.total, 1.07), (a14.total, 1.016), (d7.total, 1.30), (d14.total, 1.006)] {
+        assert!((got / first - 1.0).abs() < 0.02, "{got} against the first measurement {first}");
+    }
+    for n in [28, 56] {
+        let rm = at(n, 45.0, ElementKind::Mitc4Rm);
+        assert!((rm.total - 1.0).abs() < 0.08 && rm.parts[0] < 0.01, "mitc4_rm at 45 deg, n = {n}: {rm:?}");
     }
 }
 
