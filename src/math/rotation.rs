@@ -36,6 +36,11 @@ impl Triad {
     /// (φ² = α² + β²). So the two images cost a few multiplications, against the 3 × 3 matrix,
     /// its two products and θ̂² of `rotate_by` (issue 10, item 5: the nodal pass of a DR step
     /// turns every triad).
+    ///
+    /// Measured against nalgebra 0.35 (`Rotation3::from_scaled_axis`, then the rotated v₁, v₃
+    /// orthonormalized; `cargo bench --bench kernel -- algebra`, 2026-12-21, three rounds, 4096
+    /// increments): 162 / 176 / 156 µs here, 498 / 505 / 525 µs with nalgebra, 3.1–3.4× faster:
+    /// kept.
     pub fn rotate(&mut self, alpha: f64, beta: f64) {
         let phi2 = alpha * alpha + beta * beta;
         let (a, b) = rodrigues(phi2);

@@ -103,5 +103,112 @@ fn kernels(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, kernels);
+/// The small dense algebra of the kernels, ours against nalgebra's fixed-size types, on 4096
+/// inputs per iteration (the same inputs for both): the vector work of a Gauss point (a
+/// four-term combination, a dot and a cross product), a triad turned by a small increment
+/// (Rodrigues and Gram-Schmidt; nalgebra's `Rotation3` from the scaled axis), the principal
+/// values of a symmetric 2 x 2 tensor (closed form; nalgebra's `SymmetricEigen`), and the
+/// congruence TᵀAT of a 3 x 3 modulus.
+fn algebra(c: &mut Criterion) {
+    use nalgebra::{Matrix2, Matrix3, Rotation3, Vector3};
+    use wrinkle::element::tension_field::Principal;
+    use wrinkle::math::rotation::Triad;
+    use wrinkle::math::vec3::{axpy, cross, dot, scale, V3};
+    const N: usize = 4096;
+    let mut seed = 7u64;
+    let mut r = || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    let xs: Vec<[V3; 4]> = (0..N).map(|_| std::array::from_fn(|_| [r(), r(), r()])).collect();
+    let cs: Vec<[f64; 4]> = (0..N).map(|_| [r(), r(), r(), r()]).collect();
+    let nx: Vec<[Vector3<f64>; 4]> = xs.iter().map(|x| x.map(|v| Vector3::new(v[0], v[1], v[2]))).collect();
+    let mut g = c.benchmark_group("algebra");
+    g.throughput(Throughput::Elements(N as u64));
+    g.bench_function("gauss_point_vectors/ours", |b| {
+        b.iter(|| {
+            let mut s = 0.0;
+            for (x, c) in xs.iter().zip(&cs) {
+                let a1 = axpy(axpy(axpy(scale(c[0], x[0]), c[1], x[1]), c[2], x[2]), c[3], x[3]);
+                let a2 = axpy(axpy(axpy(scale(c[3], x[0]), c[2], x[1]), c[1], x[2]), c[0], x[3]);
+                s += dot(a1, a2) + cross(a1, a2)[2];
+            }
+            black_box(s)
+        })
+    });
+    g.bench_function("gauss_point_vectors/nalgebra", |b| {
+        b.iter(|| {
+            let mut s = 0.0;
+            for (x, c) in nx.iter().zip(&cs) {
+                let a1 = x[0] * c[0] + x[1] * c[1] + x[2] * c[2] + x[3] * c[3];
+                let a2 = x[0] * c[3] + x[1] * c[2] + x[2] * c[1] + x[3] * c[0];
+                s += a1.dot(&a2) + a1.cross(&a2).z;
+            }
+            black_box(s)
+        })
+    });
+    let increments: Vec<(f64, f64)> = (0..N).map(|_| (1e-3 * r(), 1e-3 * r())).collect();
+    g.bench_function("triad_rotate/ours", |b| {
+        let mut t = Triad::from_director([0.0, 0.0, 1.0]);
+        b.iter(|| {
+            for &(alpha, beta) in &increments {
+                t.rotate(alpha, beta);
+            }
+            black_box(t.v3[0])
+        })
+    });
+    g.bench_function("triad_rotate/nalgebra", |b| {
+        let (mut v1, mut v3) = (Vector3::x(), Vector3::z());
+        b.iter(|| {
+            for &(alpha, beta) in &increments {
+                let v2 = v3.cross(&v1);
+                let rot = Rotation3::from_scaled_axis(v1 * alpha + v2 * beta);
+                let w3 = (rot * v3).normalize();
+                let w1 = rot * v1;
+                v1 = (w1 - w3 * w1.dot(&w3)).normalize();
+                v3 = w3;
+            }
+            black_box(v3.x)
+        })
+    });
+    let tensors: Vec<[f64; 3]> = (0..N).map(|_| [r(), r(), r()]).collect();
+    g.bench_function("principal_2x2/ours", |b| {
+        b.iter(|| black_box(tensors.iter().map(|t| Principal::of(*t, false).major).sum::<f64>()))
+    });
+    g.bench_function("principal_2x2/nalgebra", |b| {
+        b.iter(|| {
+            black_box(tensors.iter().map(|t| Matrix2::new(t[0], t[2], t[2], t[1]).symmetric_eigenvalues().max()).sum::<f64>())
+        })
+    });
+    let mats: Vec<([[f64; 3]; 3], [[f64; 3]; 3])> = (0..N)
+        .map(|_| (std::array::from_fn(|_| [r(), r(), r()]), std::array::from_fn(|_| [r(), r(), r()])))
+        .collect();
+    let nmats: Vec<(Matrix3<f64>, Matrix3<f64>)> = mats
+        .iter()
+        .map(|(t, a)| (Matrix3::from_fn(|i, j| t[i][j]), Matrix3::from_fn(|i, j| a[i][j])))
+        .collect();
+    g.bench_function("congruence_3x3/ours", |b| {
+        b.iter(|| {
+            let mut s = 0.0;
+            for (t, a) in &mats {
+                let out = wrinkle::element::shell::congruence(t, a);
+                s += out[0][0] + out[1][2];
+            }
+            black_box(s)
+        })
+    });
+    g.bench_function("congruence_3x3/nalgebra", |b| {
+        b.iter(|| {
+            let mut s = 0.0;
+            for (t, a) in &nmats {
+                let out = t.transpose() * a * t;
+                s += out[(0, 0)] + out[(1, 2)];
+            }
+            black_box(s)
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, kernels, algebra);
 criterion_main!(benches);
