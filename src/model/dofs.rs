@@ -56,6 +56,15 @@ impl DofMap {
         DofMap { dofs, n_free: n, prescribed_motion, first }
     }
 
+    /// The same map with `local` of each listed node prescribed at its value (mm at λ = 1).
+    pub fn with_prescribed(&self, local: usize, values: &[(usize, f64)]) -> DofMap {
+        let mut dofs = self.dofs.clone();
+        for &(node, value) in values {
+            dofs[node][local] = Dof::Prescribed(value);
+        }
+        DofMap::number(dofs)
+    }
+
     /// Number of free DOFs (equations).
     pub fn n_free(&self) -> usize {
         self.n_free

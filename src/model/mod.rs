@@ -60,6 +60,12 @@ pub struct Model {
 }
 
 impl Model {
+    /// The same model with the translation `local` of each listed node held at its value
+    /// (mm at λ = 1): e.g. w held while the in-plane field relaxes.
+    pub fn holding(&self, local: usize, values: &[(usize, f64)]) -> Model {
+        Model { dofs: self.dofs.with_prescribed(local, values), ..self.clone() }
+    }
+
     /// The current kinematics of one element's nodes, gathered from a state into a stack value.
     #[inline]
     pub fn kinematics(&self, state: &state::State, nodes: &[usize; 4]) -> ElementKinematics {

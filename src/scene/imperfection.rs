@@ -121,8 +121,81 @@ pub static CORRELATION_LENGTH: ParamDef = ParamDef {
     ..AMPLITUDE
 };
 
+fn has_pattern(p: &Params) -> bool {
+    !crate::scene::elements::is_tension_field(p) && p.f64(&PATTERN_SPACING) > 0.0
+}
+
+fn angle_check(v: &Value, _: SceneKind) -> Result<(), String> {
+    let x = checks::float(v);
+    if x.is_finite() && (0.0..180.0).contains(&x) {
+        Ok(())
+    } else {
+        Err(format!("must lie in [0, 180) degrees (0: the case's tension-line direction), got {x}"))
+    }
+}
+
+/// A seeded wrinkle pattern (issue 30): crest spacing along the section line, mm.
+pub static PATTERN_SPACING: ParamDef = ParamDef {
+    key: "pattern_spacing",
+    column: Some("pattern_spacing_mm"),
+    kind: Kind::Float,
+    unit: "mm",
+    doc: "a start near equilibrium with a wrinkle pattern of this crest spacing along the section line, mm (0: none): w = A env cos(2 pi n.(p - c)/l), crests along the tension lines, the in-plane field relaxed with w held before the case is solved",
+    in_id: InId::IfNotDefault,
+    default: |_| Value::Float(0.0),
+    check: checks::finite_non_negative,
+    applies: SceneKind::is_membrane,
+    relevant: |p| !crate::scene::elements::is_tension_field(p),
+    ..AMPLITUDE
+};
+
+/// The seeded pattern's crest direction, degrees from x.
+pub static PATTERN_ANGLE: ParamDef = ParamDef {
+    key: "pattern_angle",
+    column: Some("pattern_angle_deg"),
+    unit: "deg",
+    doc: "crest direction of the seeded pattern, degrees from x; 0: the direction of the tension lines at the centre of the case's own tension field (membrane_tf)",
+    check: angle_check,
+    relevant: has_pattern,
+    ..PATTERN_SPACING
+};
+
+/// The seeded pattern's amplitude, mm.
+pub static PATTERN_AMPLITUDE: ParamDef = ParamDef {
+    key: "pattern_amplitude",
+    column: Some("pattern_amplitude_mm"),
+    unit: "mm",
+    doc: "amplitude of the seeded pattern, mm; 0: the amplitude whose excess length takes up the case's tension-field wrinkling strain e_w at the centre, (l/pi) sqrt(e_w), l the crests' wavelength",
+    relevant: has_pattern,
+    ..PATTERN_SPACING
+};
+
 /// The imperfection parameters, in registry order.
-pub static PARAMS: &[&ParamDef] = &[&AMPLITUDE, &SEED, &MODE, &KIND, &CORRELATION_LENGTH];
+pub static PARAMS: &[&ParamDef] =
+    &[&AMPLITUDE, &SEED, &MODE, &KIND, &CORRELATION_LENGTH, &PATTERN_SPACING, &PATTERN_ANGLE, &PATTERN_AMPLITUDE];
+
+/// A seeded wrinkle pattern of a case (`[imperfection] pattern_spacing`): None without one.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pattern {
+    /// Crest spacing along the section line, mm.
+    pub spacing: f64,
+    /// Crest direction from x, degrees (None: the case's tension lines).
+    pub angle_deg: Option<f64>,
+    /// Amplitude, mm (None: from the case's wrinkling strain).
+    pub amplitude: Option<f64>,
+}
+
+impl Pattern {
+    /// The pattern of a case.
+    pub fn from_params(p: &Params) -> Option<Pattern> {
+        let positive = |x: f64| (x > 0.0).then_some(x);
+        has_pattern(p).then(|| Pattern {
+            spacing: p.f64(&PATTERN_SPACING),
+            angle_deg: positive(p.f64(&PATTERN_ANGLE)),
+            amplitude: positive(p.f64(&PATTERN_AMPLITUDE)),
+        })
+    }
+}
 
 /// Imperfection settings.
 #[derive(Clone, Copy, Debug, PartialEq)]

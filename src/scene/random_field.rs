@@ -120,7 +120,7 @@ pub fn held_edges(nodes: &[V3], elements: &[[usize; 4]], free: &[bool]) -> Vec<[
 }
 
 /// In-plane distance from (x, y) to the nearest segment (infinite without segments).
-fn distance(p: [f64; 2], segments: &[[[f64; 2]; 2]]) -> f64 {
+pub fn distance(p: [f64; 2], segments: &[[[f64; 2]; 2]]) -> f64 {
     segments
         .iter()
         .map(|[a, b]| {

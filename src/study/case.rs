@@ -4,12 +4,15 @@
 use super::build::{build, Built, Probe};
 use super::grid::Case;
 use super::measure::measure;
+use super::pattern::seeded_start;
 use super::sequence::sequenced_start;
 use crate::model::state::State;
 use crate::model::{Model, ModelError};
 pub use crate::output::columns::CaseMetrics;
 use crate::output::parquet::HistoryRecord;
+use crate::param::Params;
 use crate::post::wrinkles::{element_stresses, ElementStress};
+use crate::scene::imperfection::Pattern;
 use crate::solver::{solve, FactorError, SolveReport};
 
 /// Everything a finished case produces.
@@ -57,6 +60,9 @@ pub enum CaseError {
     /// A grid sequence's coarser meshes could not be built or solved.
     #[error("{0}")]
     GridSequence(String),
+    /// A seeded pattern's start could not be prepared.
+    #[error("{0}")]
+    Pattern(String),
 }
 
 /// The history rows of one solve, its steps counted from `offset` (the steps of the earlier
@@ -113,8 +119,7 @@ pub fn run_case(case: &Case, section_at: Option<f64>) -> (CaseResult, Option<Cas
     };
     let mut carried: Option<(State, State)> = None;
     let mut offset = 0u64;
-    let sequence = case.params.usize(&super::params::GRID_SEQUENCE);
-    // What the coarse meshes of a grid sequence spent (counts and wall time).
+    // What the coarse meshes of a grid sequence or a pattern's preparation spent.
     let mut coarse = CaseMetrics::setup_failed();
     for (k, &level) in levels.iter().enumerate() {
         let params = crate::scene::at_level(&case.params, level);
@@ -122,42 +127,14 @@ pub fn run_case(case: &Case, section_at: Option<f64>) -> (CaseResult, Option<Cas
             Ok(b) => b,
             Err(e) => return (CaseResult { metrics: if k == 0 { total } else { result.metrics }, ..result }, Some(e)),
         };
-        let Built { model, start, probe } = built;
         let mut state = match carried.take() {
-            None if k == 0 && sequence > 0 => {
-                // The study file refuses the key elsewhere; a case built in code gets an error.
-                let sequenced = match probe {
-                    Probe::Membrane { nx, ny, .. } => sequenced_start(
-                        &params,
-                        sequence,
-                        (nx, ny),
-                        &start,
-                        &model,
-                        load_factor,
-                        &case.solver,
-                        &mut coarse,
-                    ),
-                    _ => Err(CaseError::GridSequence(
-                        "[solver] grid_sequence applies to the built-in membranes only".into(),
-                    )),
-                };
-                match sequenced {
-                    Ok(s) => s,
-                    Err(e) => return (CaseResult { metrics: total, ..result }, Some(e)),
-                }
-            }
-            None => start.clone(),
-            Some((previous, previous_start)) => {
-                let mut s = previous;
-                for ((u, a), b) in s.displacement.iter_mut().zip(&start.displacement).zip(&previous_start.displacement)
-                {
-                    for i in 0..3 {
-                        u[i] += a[i] - b[i];
-                    }
-                }
-                s
-            }
+            Some((previous, previous_start)) => carried_start(previous, &built.start, &previous_start),
+            None => match first_start(&params, case, &built, load_factor, &mut coarse) {
+                Ok(s) => s,
+                Err(e) => return (CaseResult { metrics: total, ..result }, Some(e)),
+            },
         };
+        let Built { model, start, probe } = built;
         let report = match solve(&model, &case.solver, &mut state, load_factor) {
             Ok(r) => r,
             Err(e) => {
@@ -205,4 +182,44 @@ pub fn run_case(case: &Case, section_at: Option<f64>) -> (CaseResult, Option<Cas
         carried = Some((state, start));
     }
     (result, None)
+}
+
+/// A later level's start: the previous level's state plus the difference of the two levels'
+/// start states (the homogeneous field of the change in the prescribed edge motion; the
+/// imperfection cancels).
+fn carried_start(previous: State, start: &State, previous_start: &State) -> State {
+    let mut s = previous;
+    for ((u, a), b) in s.displacement.iter_mut().zip(&start.displacement).zip(&previous_start.displacement) {
+        for i in 0..3 {
+            u[i] += a[i] - b[i];
+        }
+    }
+    s
+}
+
+/// The first level's start: the scene's, or from a grid sequence's coarser meshes, or with a
+/// seeded pattern (what their solves spend goes into `spent`).
+fn first_start(
+    params: &Params,
+    case: &Case,
+    built: &Built,
+    load_factor: f64,
+    spent: &mut CaseMetrics,
+) -> Result<State, CaseError> {
+    let sequence = params.usize(&super::params::GRID_SEQUENCE);
+    let pattern = Pattern::from_params(params);
+    match (sequence, pattern, &built.probe) {
+        (0, None, _) => Ok(built.start.clone()),
+        (0, Some(p), _) => seeded_start(params, p, built, load_factor, &case.solver, spent),
+        (_, Some(_), _) => {
+            Err(CaseError::Pattern("give [solver] grid_sequence or [imperfection] pattern_spacing, not both".into()))
+        }
+        (n, None, Probe::Membrane { nx, ny, .. }) => {
+            sequenced_start(params, n, (*nx, *ny), &built.start, &built.model, load_factor, &case.solver, spent)
+        }
+        // The study file refuses the key elsewhere; a case built in code gets an error.
+        (_, None, _) => {
+            Err(CaseError::GridSequence("[solver] grid_sequence applies to the built-in membranes only".into()))
+        }
+    }
 }

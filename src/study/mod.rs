@@ -8,6 +8,7 @@ pub mod ensemble;
 pub mod grid;
 pub mod measure;
 pub mod params;
+pub mod pattern;
 pub mod records;
 pub mod registry;
 pub mod report;

@@ -177,16 +177,15 @@ fn algebra(c: &mut Criterion) {
     });
     g.bench_function("principal_2x2/nalgebra", |b| {
         b.iter(|| {
-            black_box(tensors.iter().map(|t| Matrix2::new(t[0], t[2], t[2], t[1]).symmetric_eigenvalues().max()).sum::<f64>())
+            black_box(
+                tensors.iter().map(|t| Matrix2::new(t[0], t[2], t[2], t[1]).symmetric_eigenvalues().max()).sum::<f64>(),
+            )
         })
     });
-    let mats: Vec<([[f64; 3]; 3], [[f64; 3]; 3])> = (0..N)
-        .map(|_| (std::array::from_fn(|_| [r(), r(), r()]), std::array::from_fn(|_| [r(), r(), r()])))
-        .collect();
-    let nmats: Vec<(Matrix3<f64>, Matrix3<f64>)> = mats
-        .iter()
-        .map(|(t, a)| (Matrix3::from_fn(|i, j| t[i][j]), Matrix3::from_fn(|i, j| a[i][j])))
-        .collect();
+    let mats: Vec<([[f64; 3]; 3], [[f64; 3]; 3])> =
+        (0..N).map(|_| (std::array::from_fn(|_| [r(), r(), r()]), std::array::from_fn(|_| [r(), r(), r()]))).collect();
+    let nmats: Vec<(Matrix3<f64>, Matrix3<f64>)> =
+        mats.iter().map(|(t, a)| (Matrix3::from_fn(|i, j| t[i][j]), Matrix3::from_fn(|i, j| a[i][j]))).collect();
     g.bench_function("congruence_3x3/ours", |b| {
         b.iter(|| {
             let mut s = 0.0;

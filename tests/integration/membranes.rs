@@ -324,3 +324,52 @@ fn a_thick_strip_sags_under_its_weight_as_a_clamped_plate_strip() {
     println!("centre w {got:.6e} mm, strip {expected:.6e} mm ({:+.3} %)", 100.0 * (got / expected - 1.0));
     assert!((got / expected - 1.0).abs() < 0.01, "{got} mm against {expected} mm");
 }
+
+/// A seeded pattern (`[imperfection] pattern_spacing`, issue 30) is the pattern asked for: on
+/// the sheared sheet (4 mm elements, δ = 3 mm) the seed's crests along y = 64 are the spacing
+/// apart (within one element), at the tension lines' angle of the case's own tension field
+/// (the structure tensor of w, within 1.5°), with the amplitude (λ/π)√e_w of that field; the
+/// relaxation with w held leaves w where it was and brings the in-plane field to equilibrium
+/// (the held model's residual, R ≤ 1e-10). Fails if the phase, the spacing along the section
+/// line or the held relaxation is wrong.
+#[test]
+fn a_seeded_pattern_has_the_spacing_and_angle_asked_for_and_an_in_plane_equilibrium() {
+    use wrinkle::model::dofs::UZ;
+    use wrinkle::post::wrinkles::{central_crests, crest_angle, section_profile, SectionLine};
+    let base = "name = \"p\"\nscene = \"shear\"\n[mesh]\nelement_size = 4.0\n[load]\ndelta = 3.0\n[imperfection]\namplitude = 0.0\n";
+    for spacing in [18.0, 26.0] {
+        let case = case_of(&format!("{base}pattern_spacing = {spacing}\n"));
+        let (model, state) = wrinkle::study::pattern::seeded_case_start(&case).unwrap();
+        let z: Vec<f64> = (0..model.mesh.n_nodes()).map(|n| state.position(&model, n)[2]).collect();
+        let profile = section_profile(&z, 95, 32, 380.0, 128.0, SectionLine::AtY(64.0));
+        let central = central_crests(&profile);
+        let got = central.spacing.unwrap();
+        println!("seed {spacing} mm: crests {got:.2} mm apart, amplitude {:?} mm", central.amplitude);
+        assert!((got - spacing).abs() <= 4.0, "spacing {got} against {spacing}");
+        let angle =
+            crest_angle(&model, &state, |c| (c[0] - 190.0).abs() <= 95.0 && (c[1] - 64.0).abs() <= 32.0).unwrap();
+        assert!((angle - 45.0).abs() < 1.5, "crest angle {angle}");
+        // Held w: the seeded state's free u_z are its own prescribed values in the held model.
+        let held: Vec<(usize, f64)> = (0..model.mesh.n_nodes())
+            .filter(|&n| model.dofs.equation(n, UZ).is_some())
+            .map(|n| (n, state.displacement[n][UZ]))
+            .collect();
+        let in_plane = model.holding(UZ, &held);
+        let mut s = state.clone();
+        let r = wrinkle::solver::solve(
+            &in_plane,
+            &wrinkle::solver::SolverSettings { method: wrinkle::solver::Method::Newton, ..Default::default() },
+            &mut s,
+            1.0,
+        )
+        .unwrap();
+        assert!(
+            r.converged() && r.nr_iterations <= 1,
+            "not in in-plane equilibrium: {} after {} iterations",
+            r.outcome,
+            r.nr_iterations
+        );
+        let amplitude = central.amplitude.unwrap();
+        assert!(amplitude > 0.1 && amplitude < 1.0, "amplitude {amplitude} mm");
+    }
+}
