@@ -182,7 +182,8 @@ fn algebra(c: &mut Criterion) {
             )
         })
     });
-    let mats: Vec<([[f64; 3]; 3], [[f64; 3]; 3])> =
+    type Pair = ([[f64; 3]; 3], [[f64; 3]; 3]);
+    let mats: Vec<Pair> =
         (0..N).map(|_| (std::array::from_fn(|_| [r(), r(), r()]), std::array::from_fn(|_| [r(), r(), r()]))).collect();
     let nmats: Vec<(Matrix3<f64>, Matrix3<f64>)> =
         mats.iter().map(|(t, a)| (Matrix3::from_fn(|i, j| t[i][j]), Matrix3::from_fn(|i, j| a[i][j]))).collect();
