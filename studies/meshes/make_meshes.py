@@ -8,7 +8,8 @@ made on demand, into a folder of your choice:
 
     python3 studies/meshes/make_meshes.py --aligned 2 1.4 1 --out outputs/meshes
 
-writes outputs/meshes/shear-aligned-2mm.msh, -1.4mm.msh and -1mm.msh (sizes in mm).
+writes outputs/meshes/shear-aligned-2mm.msh, -1.4mm.msh and -1mm.msh (sizes in mm);
+--structured 2 writes shear-structured-2mm.msh, the built-in 190 x 64 mesh in its node order.
 
 - shear-10mm.msh, shear-10mm-binary.msh: the sheared sheet (380 x 128 mm) on the built-in
   38 x 13 structured mesh, nodes and quadrilaterals in the built-in order (node (i, j) is
@@ -49,7 +50,7 @@ def quadrilaterals(size: float) -> None:
     gmsh.option.setNumber("Mesh.MeshSizeMax", 2 * size)
 
 
-def structured(name: str, nx: int, ny: int, binary: bool = False) -> None:
+def structured(name: str, nx: int, ny: int, binary: bool = False, folder: str = HERE) -> None:
     gmsh.model.add(name)
     sheet = gmsh.model.addDiscreteEntity(2)
     bottom = gmsh.model.addDiscreteEntity(1)
@@ -72,7 +73,7 @@ def structured(name: str, nx: int, ny: int, binary: bool = False) -> None:
     gmsh.model.addPhysicalGroup(1, [top], name="top")
     gmsh.model.addPhysicalGroup(2, [sheet], name="sheet")
     gmsh.option.setNumber("Mesh.Binary", 1 if binary else 0)
-    gmsh.write(os.path.join(HERE, name + ".msh"))
+    gmsh.write(os.path.join(folder, name + ".msh"))
     gmsh.model.remove()
 
 
@@ -192,15 +193,18 @@ if __name__ == "__main__":
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--aligned", type=float, nargs="+", metavar="MM", help="only the crest-aligned sheet at these element sizes (mm)")
-    parser.add_argument("--out", default=HERE, help="folder for --aligned meshes (default: this folder)")
+    parser.add_argument("--structured", type=float, nargs="+", metavar="MM", help="only the built-in structured sheet (its node order) at these element sizes (mm)")
+    parser.add_argument("--out", default=HERE, help="folder for --aligned and --structured meshes (default: this folder)")
     args = parser.parse_args()
     gmsh.initialize()
     gmsh.option.setNumber("General.Terminal", 0)
     gmsh.option.setNumber("Mesh.MshFileVersion", 4.1)
-    if args.aligned:
+    if args.aligned or args.structured:
         os.makedirs(args.out, exist_ok=True)
-        for size in args.aligned:
+        for size in args.aligned or []:
             aligned("shear-aligned-" + size_name(size), size, args.out)
+        for size in args.structured or []:
+            structured("shear-structured-" + size_name(size), round(LX / size), round(LY / size), folder=args.out)
         gmsh.finalize()
         raise SystemExit(0)
     structured("shear-10mm", 38, 13)
