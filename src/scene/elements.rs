@@ -36,7 +36,7 @@ pub static KIND: ParamDef = ParamDef {
     range: false,
     default: |scene| Value::Text(default_element(scene).name()),
     check: |v, scene| match v {
-        Value::Text(name) if *name == ElementKind::MembraneTf.name() && !scene.is_builtin_membrane() => Err("membrane_tf is an in-plane membrane: it applies to the built-in membrane scenes (shear, tension), not to the toggle or a mesh file".into()),
+        Value::Text(name) if *name == ElementKind::MembraneTf.name() && !scene.is_membrane() => Err("membrane_tf is an in-plane membrane: it applies to the membranes (shear, tension, and mesh files of a flat sheet in the xy plane), not to the toggle".into()),
         _ => Ok(()),
     },
     applies: checks::every_scene,
@@ -81,7 +81,7 @@ pub static SLACK_STIFFNESS: ParamDef = ParamDef {
         Value::Float(x) if x.is_finite() && *x >= 0.0 && *x < 1.0 => Ok(()),
         v => Err(format!("must be a finite fraction in [0, 1), got {}", v.canonical())),
     },
-    applies: SceneKind::is_builtin_membrane,
+    applies: SceneKind::is_membrane,
     relevant: is_tension_field,
     label: None,
 };

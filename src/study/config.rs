@@ -681,7 +681,12 @@ impl Checker<'_> {
             mesh.points = pairs;
             sizes_given = Some(sizes);
         }
-        let grid = Grid { scene, axes };
+        let derived = super::params::DERIVED_DEFAULTS
+            .iter()
+            .filter(|(d, _)| !given.iter().any(|(g, _, _)| std::ptr::eq(*g, *d)))
+            .copied()
+            .collect();
+        let grid = Grid { scene, axes, derived };
         grid.count().ok_or_else(|| {
             c.err("grid", 0..0, format!("the grid has more than the {MAX_CASES} cases a study may have"))
         })?;
@@ -806,7 +811,8 @@ impl Study {
                 t.insert(key.to_string(), value);
             }
         };
-        for def in crate::study::registry::registry().into_iter().filter(|d| (d.applies)(self.scene)) {
+        let derived = |d: &ParamDef| self.grid.derived.iter().any(|(e, _)| std::ptr::eq(*e, d));
+        for def in crate::study::registry::registry().into_iter().filter(|d| (d.applies)(self.scene) && !derived(d)) {
             let value = match def.scope {
                 // An empty sequence is the key left out (a written `[]` is refused).
                 Scope::Study if self.base.value(def) == Value::Levels(&[]) => continue,

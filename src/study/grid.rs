@@ -51,6 +51,9 @@ pub struct Grid {
     pub scene: SceneKind,
     /// The axes, in registry order.
     pub axes: Vec<Axis>,
+    /// Parameters the study leaves out whose value depends on the case's others
+    /// (`params::DERIVED_DEFAULTS`), set after the axes.
+    pub derived: Vec<super::params::Derived>,
 }
 
 /// One case: a point of the grid.
@@ -155,6 +158,9 @@ impl Grid {
                 for (def, v) in axis.defs.iter().zip(&axis.points[d]) {
                     params.set(def, *v);
                 }
+            }
+            for (def, of) in &self.derived {
+                params.set(def, of(&params));
             }
             if !params.all_relevant() {
                 continue;

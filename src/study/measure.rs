@@ -152,8 +152,11 @@ pub(super) fn measure(
             }
         }
         Probe::Mesh { a, b, bounds } if finite => {
-            let z: Vec<f64> = (0..model.mesh.n_nodes()).map(|n| state.position(model, n)[2]).collect();
-            wrinkle_metrics(model, state, &z, &line_profile(model, &z, *a, *b), *bounds, row);
+            // The tension field is flat: it has no w to measure.
+            if !crate::scene::elements::is_tension_field(params) {
+                let z: Vec<f64> = (0..model.mesh.n_nodes()).map(|n| state.position(model, n)[2]).collect();
+                wrinkle_metrics(model, state, &z, &line_profile(model, &z, *a, *b), *bounds, row);
+            }
             sheet_metrics(model, state, &stresses, row);
             let side = (bounds.1[0] - bounds.0[0]).min(bounds.1[1] - bounds.0[1]);
             if let Some(c) = tension_lines::centre(model, &stresses, [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])], side) {

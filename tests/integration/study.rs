@@ -708,3 +708,44 @@ fn a_set_up_failure_is_a_row_with_its_reason_and_the_other_cases_run() {
     assert!(reason.contains("grid_sequence = 2") && reason.contains("2 x 0"), "{reason}");
     let _ = std::fs::remove_dir_all(out);
 }
+
+/// `membrane_tf` on a user's flat mesh (issue 31, item 3) is the built-in sheet's tension field
+/// when the file is the built-in mesh: the same energy (to 1e-9) and the same tension-line
+/// angle at the centre; a curved mesh (the Scordelis-Lo roof) is refused with the file and the
+/// reason; and a study that names no method gets newton for membrane_tf and lbfgs for a shell.
+#[test]
+fn membrane_tf_runs_on_a_flat_mesh_file_as_on_the_built_in_sheet() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("studies");
+    let text = std::fs::read_to_string(dir.join("mesh-shear-structured.toml")).unwrap();
+    let text =
+        text.replace("method = \"hybrid\"", "").replace("[output]", "[element]\nkind = \"membrane_tf\"\n[output]");
+    let case = Study::parse(&text, &dir.join("tf.toml")).unwrap().cases().remove(0);
+    assert_eq!(case.solver.method.name(), "newton", "membrane_tf's default method");
+    let built_in = Study::parse(
+        "name = \"b\"\nscene = \"shear\"\n[mesh]\nnx = 38\nny = 13\n[element]\nkind = \"membrane_tf\"\n",
+        Path::new("b.toml"),
+    )
+    .unwrap()
+    .cases()
+    .remove(0);
+    let (a, ea) = wrinkle::study::case::run_case(&case, None);
+    let (b, eb) = wrinkle::study::case::run_case(&built_in, None);
+    assert!(ea.is_none() && eb.is_none() && a.metrics.converged && b.metrics.converged, "{ea:?} {eb:?}");
+    let (wa, wb) = (a.metrics.strain_energy_mJ.unwrap(), b.metrics.strain_energy_mJ.unwrap());
+    assert!((wa - wb).abs() <= 1e-9 * wb, "{wa} against {wb} mJ");
+    let (ta, tb) = (a.metrics.wrinkle_angle_deg.unwrap(), b.metrics.wrinkle_angle_deg.unwrap());
+    assert!((ta - tb).abs() < 1e-6, "{ta} against {tb} deg");
+    assert_eq!(a.metrics.crest_count, None, "the tension field has no w to measure");
+    let shell =
+        Study::parse(&text.replace("kind = \"membrane_tf\"", "kind = \"mitc4_rm\""), &dir.join("s.toml")).unwrap();
+    assert_eq!(shell.cases()[0].solver.method.name(), "lbfgs", "a shell's default method");
+    let roof = std::fs::read_to_string(dir.join("mesh-scordelis-lo.toml")).unwrap();
+    let roof = roof
+        .replace("kind = \"mitc4\"", "kind = \"membrane_tf\"")
+        .replace("gravity = ", "# gravity = ")
+        .replace("amplitude = 0.0", "");
+    let study = Study::parse(&roof, &dir.join("roof.toml")).unwrap();
+    let (_, err) = wrinkle::study::case::run_case(&study.cases()[0], None);
+    let message = err.expect("a curved mesh is refused").to_string();
+    assert!(message.contains("scordelis-lo-16.msh") && message.contains("flat sheet"), "{message}");
+}

@@ -15,7 +15,7 @@
 use super::imperfection::{Imperfection, ImperfectionMode};
 use crate::element::section::{Material, ShellSection};
 use crate::math::vec3::V3;
-use crate::model::dofs::{UX, UY, UZ};
+use crate::model::dofs::{ROT1, ROT2, UX, UY, UZ};
 pub mod gmsh;
 
 use crate::model::state::State;
@@ -151,6 +151,26 @@ impl MeshScene {
         Ok(())
     }
 
+    /// The tension-field membrane is an in-plane model (as on the built-in sheets): the sheet
+    /// must be flat in the xy plane, and u_z and the rotations are held at every node.
+    fn hold_in_plane(&self, b: &mut ModelBuilder, gravity: f64) -> Result<(), ModelError> {
+        let z0 = self.mesh.nodes.first().map_or(0.0, |x| x[2]);
+        let size = self.mesh.nodes.iter().flatten().fold(1.0f64, |m, v| m.max(v.abs()));
+        let off = self.mesh.nodes.iter().map(|x| (x[2] - z0).abs()).fold(0.0, f64::max);
+        if off > 1e-9 * size {
+            return Err(ModelError::InvalidMesh(format!("{}: membrane_tf is an in-plane membrane and needs a flat sheet in the xy plane; z varies by {off:.3e} mm", self.file.display())));
+        }
+        if gravity != 0.0 {
+            return Err(ModelError::InvalidBoundary(
+                "gravity acts out of plane, and membrane_tf holds the sheet in its plane: use a shell element".into(),
+            ));
+        }
+        for n in 0..self.mesh.nodes.len() {
+            b.fix(n, &[UZ, ROT1, ROT2])?;
+        }
+        Ok(())
+    }
+
     /// The model at load factor λ = 1 with the case's λ applied to the supports' displacements
     /// and the forces, and its start state.
     pub fn build(&self, p: &Params) -> Result<(Model, State), ModelError> {
@@ -166,7 +186,13 @@ impl MeshScene {
         let n = self.mesh.nodes.len();
         let held = self.held(lambda).map_err(ModelError::InvalidBoundary)?;
         let free: Vec<bool> = held.iter().map(|h| h[UZ].is_none()).collect();
-        let offsets = imperfection.offsets(&self.mesh.nodes, &self.mesh.quads, &free, thickness);
+        let kind = crate::scene::elements::kind(p);
+        // The tension-field membrane stays flat (no imperfection), as on the built-in sheets.
+        let offsets = if kind.is_tension_field() {
+            vec![0.0; n]
+        } else {
+            imperfection.offsets(&self.mesh.nodes, &self.mesh.quads, &free, thickness)
+        };
         let nodes: Vec<V3> = match imperfection.mode {
             ImperfectionMode::Geometry => {
                 self.mesh.nodes.iter().zip(&offsets).map(|(x, w)| [x[0], x[1], x[2] + w]).collect()
@@ -177,7 +203,10 @@ impl MeshScene {
         let mut section = ShellSection::new(material, thickness)?;
         section.element = crate::scene::elements::constants(p);
         let mut b = ModelBuilder::new(mesh, section);
-        b.element_kind(crate::scene::elements::kind(p));
+        b.element_kind(kind);
+        if kind.is_tension_field() {
+            self.hold_in_plane(&mut b, gravity)?;
+        }
         for (node, h) in held.iter().enumerate() {
             for (k, slot) in h.iter().enumerate() {
                 match slot {
