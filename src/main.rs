@@ -100,14 +100,24 @@ fn main() -> ExitCode {
             Ok(s) => {
                 let cases = s.cases();
                 let mut out = std::io::stdout().lock();
+                let mut total = 0.0;
                 for c in &cases {
                     let params: Vec<String> = c.parameters().iter().map(|(k, v)| format!("{k}={v}")).collect();
+                    let cost = study::cost::estimate(c);
+                    total += cost.seconds;
+                    let size = format!(
+                        "h={:.3}mm elements={} dofs={} estimated={}",
+                        cost.size.element_size_mm,
+                        cost.size.elements,
+                        cost.size.dofs,
+                        study::cost::duration(cost.seconds)
+                    );
                     // A closed pipe (`wrinkle cases s.toml | head`) ends the listing quietly.
-                    if writeln!(out, "{}\t{}", c.id, params.join(" ")).is_err() {
+                    if writeln!(out, "{}\t{}\t{size}", c.id, params.join(" ")).is_err() {
                         return ExitCode::SUCCESS;
                     }
                 }
-                eprintln!("{} cases", cases.len());
+                eprintln!("{} cases, estimated {} in all on one core", cases.len(), study::cost::duration(total));
                 ExitCode::SUCCESS
             }
         },
@@ -128,6 +138,16 @@ fn main() -> ExitCode {
                 eprintln!("note: --jobs {jobs} × --threads-per-case {threads_per_case} threads on {cores} cores: they will share cores (wall_s grows, results do not change)");
             }
             let out = out.unwrap_or_else(|| PathBuf::from("outputs").join(&s.name));
+            if !quiet {
+                let total: f64 = s.cases().iter().map(|c| study::cost::estimate(c).seconds).sum();
+                eprintln!(
+                    "{}: {} cases, estimated {} in all, about {} with {jobs} jobs (rough: within a factor of 2-3; wrinkle cases lists each)",
+                    s.name,
+                    s.cases().len(),
+                    study::cost::duration(total),
+                    study::cost::duration(total / jobs as f64)
+                );
+            }
             let opts = RunOptions { out: out.clone(), jobs, threads_per_case, resume, shard, quiet };
             match study::run(&s, &opts) {
                 Err(e) => fail(e),

@@ -42,6 +42,50 @@ impl SceneKind {
     }
 }
 
+/// Most elements one model may have: 2 million (about 2.2 GB of element data before any
+/// factorization; the sheared sheet at 0.5 mm has 194 560). A larger mesh is refused before
+/// anything is allocated.
+pub const MAX_ELEMENTS: u64 = 2_000_000;
+
+/// The size of a case's model, from its parameters alone (nothing is built).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ModelSize {
+    /// Elements.
+    pub elements: u64,
+    /// Free DOFs (equations).
+    pub dofs: u64,
+    /// Typical element side, mm (√(area / elements)).
+    pub element_size_mm: f64,
+}
+
+/// The size of a case's model: by count on the built-in scenes' structured meshes, from the
+/// file and its supports on a mesh file (`mesh` must then be given).
+pub fn size(p: &Params, mesh: Option<&mesh_file::MeshScene>) -> ModelSize {
+    let in_plane = elements::is_tension_field(p);
+    let (nx, ny) = (p.u64(&NX), p.u64(&NY));
+    let per_node = if in_plane { 2 } else { 5 };
+    match (p.scene, mesh) {
+        (SceneKind::Mesh, Some(m)) => m.size(in_plane),
+        (SceneKind::Mesh, None) => ModelSize { elements: 0, dofs: 0, element_size_mm: f64::NAN },
+        (SceneKind::Toggle, _) => {
+            // Two members of nx × ny elements; the supports' node lines clamped.
+            let t = Toggle::default();
+            let length = (t.half_span * t.half_span + t.rise * t.rise).sqrt();
+            let nodes = (2 * nx + 1) * (ny + 1);
+            let h = (2.0 * length * t.width / (2 * nx * ny) as f64).sqrt();
+            ModelSize { elements: 2 * nx * ny, dofs: 5 * nodes.saturating_sub(2 * (ny + 1)), element_size_mm: h }
+        }
+        (scene, _) => {
+            let m = scene.membrane().expect("a built-in membrane");
+            let nodes = (nx + 1) * (ny + 1);
+            // Two edges held: along x for the sheared sheet, along y for the stretched one.
+            let held = 2 * if m.loading == membrane::Loading::Shear { nx + 1 } else { ny + 1 };
+            let h = (m.lx * m.ly / (nx * ny) as f64).sqrt();
+            ModelSize { elements: nx * ny, dofs: per_node * nodes.saturating_sub(held), element_size_mm: h }
+        }
+    }
+}
+
 /// Largest element count along one side: a mesh larger than this would not fit in memory here
 /// (2.4 · 10⁹ DOFs), so it is refused before anything is allocated.
 pub const MAX_ELEMENTS_PER_SIDE: u64 = 100_000;

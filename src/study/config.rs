@@ -701,9 +701,11 @@ impl Checker<'_> {
         base: &Params,
         given: &[Given],
         registry: &[&'static ParamDef],
+        element_size_span: Option<std::ops::Range<usize>>,
     ) -> Result<(), StudyError> {
         let c = self;
         let cases = grid.expand(base, None);
+        self.check_model_sizes(&cases, given, element_size_span)?;
         // Name the dependent key: a key's relevance depends on keys declared before it (the
         // line search and the relaxation on the method), so the last one in registry order.
         let position = |d: &ParamDef| registry.iter().position(|r| std::ptr::eq(*r, d)).unwrap_or(0);
@@ -723,6 +725,40 @@ impl Checker<'_> {
             }
         }
         Ok(())
+    }
+}
+
+impl Checker<'_> {
+    /// Every built-in model within `scene::MAX_ELEMENTS` (a mesh file's size is its own): a
+    /// larger one is refused here, before anything is allocated, naming the mesh key.
+    fn check_model_sizes(
+        &self,
+        cases: &[super::Case],
+        given: &[Given],
+        element_size_span: Option<std::ops::Range<usize>>,
+    ) -> Result<(), StudyError> {
+        let limit = crate::scene::MAX_ELEMENTS;
+        let Some(big) = cases
+            .iter()
+            .filter(|c| c.scene != SceneKind::Mesh)
+            .find(|c| crate::scene::size(&c.params, None).elements > limit)
+        else {
+            return Ok(());
+        };
+        let (nx, ny) = big.mesh();
+        let elements = crate::scene::size(&big.params, None).elements;
+        let (key, span) = match element_size_span {
+            Some(span) => ("mesh.element_size", span),
+            None => {
+                let span = given.iter().find(|(d, _, _)| d.axis == Some("mesh")).map_or(0..0, |(_, _, s)| s.clone());
+                ("mesh.nx", span)
+            }
+        };
+        Err(self.err(
+            key,
+            span,
+            format!("a {nx} x {ny} mesh has {elements} elements, more than the {limit} one model may have"),
+        ))
     }
 }
 
@@ -771,8 +807,9 @@ impl Study {
         let registry = crate::study::registry::registry();
         let (given, element_size) = c.given(doc, scene, &registry)?;
         c.check_load_and_path(&given, scene)?;
+        let element_size_span = element_size.as_ref().map(|(_, span)| span.clone());
         let (grid, base, sizes_given) = c.grid(&given, element_size, scene, &registry)?;
-        c.check_every_value_used(&grid, &base, &given, &registry)?;
+        c.check_every_value_used(&grid, &base, &given, &registry, element_size_span)?;
         if base.usize(&VTU_STRIDE) > 0 && !base.bool(&VTU) {
             let span = given.iter().find(|(d, _, _)| std::ptr::eq(*d, &VTU_STRIDE)).map_or(0..0, |(_, _, s)| s.clone());
             return Err(c.err("output.vtu_stride", span, "writes ParaView files: it needs [output] vtu = true"));

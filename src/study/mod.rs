@@ -4,6 +4,7 @@
 pub mod build;
 pub mod case;
 pub mod config;
+pub mod cost;
 pub mod ensemble;
 pub mod grid;
 pub mod measure;

@@ -749,3 +749,47 @@ fn membrane_tf_runs_on_a_flat_mesh_file_as_on_the_built_in_sheet() {
     let message = err.expect("a curved mesh is refused").to_string();
     assert!(message.contains("scordelis-lo-16.msh") && message.contains("flat sheet"), "{message}");
 }
+
+/// A case's size before anything is built (`scene::size`, issue 31, item 5) is the built
+/// model's: elements and free DOFs of the sheared and the stretched sheet (shells and
+/// membrane_tf), the toggle and a mesh file. Fails if a count of held nodes or DOFs per node
+/// is off.
+#[test]
+fn the_size_of_a_case_before_it_is_built_is_the_built_models() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("studies");
+    let studies = [
+        "name = \"a\"\nscene = \"shear\"\n[mesh]\nnx = 19\nny = 7\n[element]\nkind = [\"mitc4\", \"mitc4_rm\", \"membrane_tf\"]\n",
+        "name = \"b\"\nscene = \"tension\"\n[mesh]\nnx = 12\nny = 9\n[element]\nkind = [\"mitc4\", \"membrane_tf\"]\n",
+        "name = \"c\"\nscene = \"toggle\"\n[mesh]\nnx = 7\nny = 3\n",
+    ];
+    let mut cases: Vec<wrinkle::study::Case> =
+        studies.iter().flat_map(|t| Study::parse(t, Path::new("s.toml")).unwrap().cases()).collect();
+    cases.extend(Study::load(&dir.join("mesh-shear-aligned.toml")).unwrap().cases().into_iter().take(1));
+    for case in &cases {
+        let size = wrinkle::study::cost::estimate(case).size;
+        let (result, err) = {
+            let mut c = case.clone();
+            c.solver.budget.max_steps = 0;
+            c.solver.budget.max_iterations = 0;
+            wrinkle::study::case::run_case(&c, None)
+        };
+        assert!(err.is_none(), "{err:?}");
+        let m = &result.metrics;
+        assert_eq!((size.elements, size.dofs), (m.n_elements, m.n_dofs), "{}", case.id);
+        assert!(size.element_size_mm > 0.0 && size.element_size_mm.is_finite());
+    }
+}
+
+/// A built-in mesh too large to hold is refused with the file, the line and the key before
+/// anything is allocated (issue 33, defect 1: the toggle at 99 999 x 99 999 and the sheared
+/// sheet at 0.004 mm used to abort on a failed allocation).
+#[test]
+fn a_model_too_large_to_hold_is_refused_before_it_is_built() {
+    for (text, key) in [
+        ("name = \"t\"\nscene = \"toggle\"\n[mesh]\nnx = 99999\nny = 99999\n", "mesh.nx"),
+        ("name = \"s\"\nscene = \"shear\"\n[mesh]\nelement_size = 0.004\n", "mesh.element_size"),
+    ] {
+        let err = Study::parse(text, Path::new("big.toml")).unwrap_err().to_string();
+        assert!(err.contains("big.toml:4") && err.contains(key) && err.contains("more than the 2000000"), "{err}");
+    }
+}

@@ -142,6 +142,27 @@ impl MeshScene {
         Ok(held)
     }
 
+    /// The model's size: its quadrilaterals, its free DOFs at λ = 1 (five per node, or u_x and
+    /// u_y with `in_plane`, less those a support holds) and √(area / elements).
+    pub fn size(&self, in_plane: bool) -> super::ModelSize {
+        let held = self.held(1.0).unwrap_or_default();
+        let local: &[usize] = if in_plane { &[UX, UY] } else { &[UX, UY, UZ, ROT1, ROT2] };
+        let dofs = held.iter().map(|h| local.iter().filter(|&&k| h[k].is_none()).count() as u64).sum();
+        let area: f64 = self
+            .mesh
+            .quads
+            .iter()
+            .map(|q| {
+                let x = q.map(|n| self.mesh.nodes[n]);
+                let d1 = crate::math::vec3::sub(x[2], x[0]);
+                let d2 = crate::math::vec3::sub(x[3], x[1]);
+                0.5 * crate::math::vec3::norm(crate::math::vec3::cross(d1, d2))
+            })
+            .sum();
+        let elements = self.mesh.quads.len() as u64;
+        super::ModelSize { elements, dofs, element_size_mm: (area / elements.max(1) as f64).sqrt() }
+    }
+
     /// Check the supports before anything is solved: no contradiction, some DOF left free.
     pub fn check(&self) -> Result<(), String> {
         let held = self.held(1.0)?;
