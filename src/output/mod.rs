@@ -37,10 +37,18 @@ pub fn temporary_path(path: &Path) -> PathBuf {
     path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
 }
 
-/// True for the name of a temporary file of `temporary_path` (a killed run's leftover).
+/// The process id in the name of a temporary file of `temporary_path` (None: not one).
+pub fn temporary_owner(name: &str) -> Option<u32> {
+    if !name.starts_with('.') {
+        return None;
+    }
+    let (_, pid) = name.rsplit_once(".tmp-")?;
+    (!pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit())).then(|| pid.parse().ok()).flatten()
+}
+
+/// True for the name of a temporary file of `temporary_path`.
 pub fn is_temporary(name: &str) -> bool {
-    name.starts_with('.')
-        && name.rsplit_once(".tmp-").is_some_and(|(_, pid)| !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit()))
+    temporary_owner(name).is_some()
 }
 
 /// Write a file atomically: `write` fills the temporary path, which is then renamed.
@@ -55,9 +63,22 @@ pub fn atomic_write(path: &Path, write: impl FnOnce(&Path) -> Result<(), OutputE
     result
 }
 
+/// An I/O error on a file, in words: the file and the operating system's reason.
+pub fn io_error(path: &Path, e: &std::io::Error) -> OutputError {
+    OutputError::Io { path: path.to_path_buf(), message: e.to_string() }
+}
+
+/// Write bytes atomically, the write and its flush to disk checked.
+pub fn atomic_write_bytes(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
+    atomic_write(path, |tmp| {
+        use std::io::Write;
+        let mut f = std::fs::File::create(tmp).map_err(|e| io_error(tmp, &e))?;
+        f.write_all(bytes).map_err(|e| io_error(tmp, &e))?;
+        f.sync_all().map_err(|e| io_error(tmp, &e))
+    })
+}
+
 /// Write text atomically.
 pub fn atomic_write_text(path: &Path, text: &str) -> Result<(), OutputError> {
-    atomic_write(path, |tmp| {
-        std::fs::write(tmp, text).map_err(|e| OutputError::Io { path: tmp.to_path_buf(), message: e.to_string() })
-    })
+    atomic_write_bytes(path, text.as_bytes())
 }

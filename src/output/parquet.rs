@@ -1,7 +1,7 @@
 //! `summary.parquet` and `history.parquet` through polars (zstd-compressed Parquet). This layer
 //! knows columns and cells, not studies: the study layer builds the records.
 
-use super::{atomic_write, OutputError};
+use super::OutputError;
 use polars::prelude::*;
 use std::path::Path;
 
@@ -31,6 +31,10 @@ pub enum Cell {
     Bool(Option<bool>),
     /// A string column.
     Str(Option<String>),
+    /// A list-of-floats column (a load path's levels).
+    F64s(Option<Vec<f64>>),
+    /// A list-of-integers column (the seeds of a state).
+    U64s(Option<Vec<u64>>),
 }
 
 /// One row: (column name, cell), in column order.
@@ -84,10 +88,38 @@ pub fn frame(records: &[Record]) -> PolarsResult<DataFrame> {
                     })
                     .collect::<PolarsResult<Vec<_>>>()?,
             ),
+            Cell::F64s(_) => {
+                let lists = records
+                    .iter()
+                    .map(|r| match at(r) {
+                        Some(Cell::F64s(v)) => Ok(v.map(|v| Series::new("".into(), v))),
+                        _ => Err(missing()),
+                    })
+                    .collect::<PolarsResult<Vec<_>>>()?;
+                list_column(name, lists, DataType::Float64)?
+            }
+            Cell::U64s(_) => {
+                let lists = records
+                    .iter()
+                    .map(|r| match at(r) {
+                        Some(Cell::U64s(v)) => Ok(v.map(|v| Series::new("".into(), v))),
+                        _ => Err(missing()),
+                    })
+                    .collect::<PolarsResult<Vec<_>>>()?;
+                list_column(name, lists, DataType::UInt64)?
+            }
         };
         cols.push(col);
     }
     DataFrame::new(records.len(), cols)
+}
+
+/// A list column of these series (None: null) of inner type `inner`.
+fn list_column(name: &str, lists: Vec<Option<Series>>, inner: DataType) -> PolarsResult<Column> {
+    let mut ca: ListChunked = lists.into_iter().collect();
+    ca.rename(name.into());
+    let s = ca.into_series();
+    Ok(s.cast(&DataType::List(Box::new(inner)))?.into())
 }
 
 /// One row of `history.parquet`.
@@ -123,24 +155,52 @@ pub fn history_frame(rows: &[HistoryRecord]) -> PolarsResult<DataFrame> {
     DataFrame::new(rows.len(), cols)
 }
 
-/// Write a frame to Parquet atomically.
+/// Write a frame to Parquet atomically. The file is encoded in memory and then written, so that
+/// a failed write (a full disk, a file-size limit) is reported as the operating system's reason
+/// for that file, not as an encoder's.
 pub fn write(path: &Path, df: &mut DataFrame) -> Result<(), OutputError> {
-    atomic_write(path, |tmp| {
-        let mut file = std::fs::File::create(tmp)
-            .map_err(|e| OutputError::Io { path: tmp.to_path_buf(), message: e.to_string() })?;
-        ParquetWriter::new(&mut file)
-            .with_compression(ParquetCompression::Zstd(None))
-            .finish(df)
-            .map_err(|e| encode_err(tmp, e))?;
-        file.sync_all().map_err(|e| OutputError::Io { path: tmp.to_path_buf(), message: e.to_string() })
-    })
+    write_with(path, df, Vec::new())
 }
 
-/// Read a Parquet file.
+/// `write`, with file-level key-value metadata (pyarrow's `schema.metadata`).
+pub fn write_with(path: &Path, df: &mut DataFrame, metadata: Vec<(String, String)>) -> Result<(), OutputError> {
+    let mut bytes = Vec::new();
+    let metadata = (!metadata.is_empty()).then(|| KeyValueMetadata::from_static(metadata));
+    ParquetWriter::new(&mut bytes)
+        .with_compression(ParquetCompression::Zstd(None))
+        .with_key_value_metadata(metadata)
+        .finish(df)
+        .map_err(|e| encode_err(path, e))?;
+    super::atomic_write_bytes(path, &bytes)
+}
+
+/// A JSON object of string values, `{"a": "b", …}`, in the given order (RFC 8259 escapes).
+pub fn json_object(pairs: &[(String, String)]) -> String {
+    let quote = |s: &str| {
+        let mut q = String::with_capacity(s.len() + 2);
+        q.push('"');
+        for c in s.chars() {
+            match c {
+                '"' => q.push_str("\\\""),
+                '\\' => q.push_str("\\\\"),
+                c if (c as u32) < 0x20 => q.push_str(&format!("\\u{:04x}", c as u32)),
+                c => q.push(c),
+            }
+        }
+        q.push('"');
+        q
+    };
+    let body: Vec<String> = pairs.iter().map(|(k, v)| format!("{}: {}", quote(k), quote(v))).collect();
+    format!("{{{}}}", body.join(", "))
+}
+
+/// Read a Parquet file; a file that is not whole Parquet is named as such.
 pub fn read(path: &Path) -> Result<DataFrame, OutputError> {
-    let file =
-        std::fs::File::open(path).map_err(|e| OutputError::Io { path: path.to_path_buf(), message: e.to_string() })?;
-    ParquetReader::new(file).finish().map_err(|e| encode_err(path, e))
+    let file = std::fs::File::open(path).map_err(|e| super::io_error(path, &e))?;
+    ParquetReader::new(file).finish().map_err(|e| OutputError::Encode {
+        path: path.to_path_buf(),
+        message: format!("not a readable Parquet file, perhaps truncated by a failed write ({e}); remove it and run again with --resume"),
+    })
 }
 
 /// The schema version of a frame (1 when it has no `schema_version` column: 0.2.0 and before).

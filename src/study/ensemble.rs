@@ -4,13 +4,13 @@
 //! - **Groups**: the cases equal in every parameter but the seed. `groups.parquet`, one row per
 //!   group: its parameters, counts and shares of outcomes (stable: converged with no negative
 //!   pivot; unstable: `converged_unstable`; not converged: the rest), the number of states, the
-//!   crest-count histogram (`"count:cases"` pairs), and for every metric column m of the
+//!   crest-count histogram (lists `crest_counts` and `crest_count_cases`), and for every metric column m of the
 //!   summary `m_mean`, `m_std`, `m_ci95` (half-width of the 95 % interval of the mean,
 //!   `post::statistics`) and `m_n`, over the converged cases.
 //! - **States** (`post::census` decides "the same state"): `states.parquet`, one row per
 //!   (group, state), in order of energy: cases and share, energy and its excess over the
-//!   group's lowest, the representative's crest count, wavelength, max |w| and negative
-//!   pivots, and the seeds. `summary.parquet` gains the columns `group` and `state`.
+//!   group's lowest, the representative's crest count, central spacing and amplitude,
+//!   wavelength, max |w| and negative pivots, and the seeds (a list). `summary.parquet` gains the columns `group` and `state`.
 //! - **One dataset per mesh**: `fields.nc` (or `fields_<nx>x<ny>.nc`, one per mesh when the
 //!   study has several), the per-case fields along a record dimension `case`, every parameter
 //!   as a coordinate (`output::netcdf::write_ensemble`).
@@ -19,9 +19,9 @@
 
 use super::grid::{fnv1a, Case};
 use super::params::{ENERGY_TOL, FIELD_TOL};
-use super::records::{metric_columns, parameter_cells};
+use super::records::{case_column, metric_columns, parameter_cells};
 use super::{Study, StudyError};
-use crate::output::netcdf::{read_fields, write_ensemble, CaseColumn, CaseValue};
+use crate::output::netcdf::{read_fields, write_ensemble, CaseColumn};
 use crate::output::parquet::{self, Cell, Record};
 use crate::output::OutputError;
 use crate::post::census::{census, Candidate, Rule};
@@ -57,6 +57,14 @@ pub(crate) fn column_str(df: &DataFrame, name: &str) -> Vec<Option<String>> {
         Some(c) => (0..c.len()).map(|i| c.get(i).map(str::to_string)).collect(),
         None => vec![None; df.height()],
     }
+}
+
+/// Values of a list-of-integers column (the seeds of a state; null or absent: None).
+pub(crate) fn column_u64s(df: &DataFrame, name: &str) -> Vec<Option<Vec<u64>>> {
+    let Some(c) = df.column(name).ok().and_then(|c| c.list().ok().cloned()) else { return vec![None; df.height()] };
+    (0..c.len())
+        .map(|i| c.get_as_series(i).and_then(|s| s.u64().ok().map(|u| (0..u.len()).filter_map(|k| u.get(k)).collect())))
+        .collect()
 }
 
 /// The census field of a case: the membranes' current z, the toggle's displacements.
@@ -151,8 +159,8 @@ pub fn write(out: &Path, study: &Study) -> Result<EnsembleStats, StudyError> {
         let stable = members.iter().filter(|&&r| pivots[r] == Some(0.0)).count();
         let unstable = rows.iter().filter(|&&r| outcome[r].as_deref() == Some("converged_unstable")).count();
         let n = rows.len();
-        let mut histogram: BTreeMap<u64, usize> = BTreeMap::new();
-        let crest = metrics.iter().find(|(m, _)| *m == "wrinkle_count").map(|(_, v)| v);
+        let mut histogram: BTreeMap<u64, u64> = BTreeMap::new();
+        let crest = metrics.iter().find(|(m, _)| *m == "crest_count").map(|(_, v)| v);
         for &r in &members {
             if let Some(c) = crest.and_then(|v| v[r]) {
                 *histogram.entry(c as u64).or_default() += 1;
@@ -168,10 +176,9 @@ pub fn write(out: &Path, study: &Study) -> Result<EnsembleStats, StudyError> {
             ("share_unstable".into(), share(unstable)),
             ("share_not_converged".into(), share(n - members.len())),
             ("n_states".into(), Cell::U64(Some(n_states as u64))),
-            (
-                "wrinkle_count_histogram".into(),
-                Cell::Str(Some(histogram.iter().map(|(c, k)| format!("{c}:{k}")).collect::<Vec<_>>().join(" "))),
-            ),
+            // The crest-count histogram: the counts seen and the converged cases with each.
+            ("crest_counts".into(), Cell::U64s(Some(histogram.keys().copied().collect()))),
+            ("crest_count_cases".into(), Cell::U64s(Some(histogram.values().copied().collect()))),
         ]);
         for (m, values) in &metrics {
             let s = sample(members.iter().filter_map(|&r| values[r]));
@@ -200,14 +207,14 @@ pub fn write(out: &Path, study: &Study) -> Result<EnsembleStats, StudyError> {
                 ("strain_energy_mJ".into(), Cell::F64(Some(e))),
                 ("energy_above_lowest".into(), Cell::F64(Some((e - lowest) / lowest.abs()))),
                 ("wrinkle_count".into(), Cell::U64(value("wrinkle_count").map(|c| c as u64))),
+                ("crest_count".into(), Cell::U64(value("crest_count").map(|c| c as u64))),
+                ("crest_spacing_central_mm".into(), Cell::F64(value("crest_spacing_central_mm"))),
+                ("central_amplitude_mm".into(), Cell::F64(value("central_amplitude_mm"))),
                 ("wavelength_mm".into(), Cell::F64(value("wavelength_mm"))),
                 ("max_abs_w_mm".into(), Cell::F64(value("max_abs_w_mm"))),
                 ("negative_pivots".into(), Cell::U64(pivots[rep].map(|p| p as u64))),
                 ("representative".into(), Cell::Str(ids[rep].clone())),
-                (
-                    "seeds".into(),
-                    Cell::Str(Some(of.iter().map(|&r| seed_of(r).to_string()).collect::<Vec<_>>().join(" "))),
-                ),
+                ("seeds".into(), Cell::U64s(Some(of.iter().map(|&r| seed_of(r)).collect()))),
             ]);
             state_records.push(st);
         }
@@ -218,7 +225,7 @@ pub fn write(out: &Path, study: &Study) -> Result<EnsembleStats, StudyError> {
         let path = out.join(name);
         let mut frame =
             if records.is_empty() { DataFrame::empty() } else { parquet::frame(records).map_err(|e| enc(&path, e))? };
-        parquet::write(&path, &mut frame)?;
+        super::records::write_table(&path, &mut frame, study.scene)?;
         Ok(())
     };
     write_records("groups.parquet", &group_records)?;
@@ -231,7 +238,7 @@ pub fn write(out: &Path, study: &Study) -> Result<EnsembleStats, StudyError> {
     }
     df.with_column(Column::new("group".into(), group_col)).map_err(|e| enc(&summary_path, e))?;
     df.with_column(Column::new("state".into(), state_col.clone())).map_err(|e| enc(&summary_path, e))?;
-    parquet::write(&summary_path, &mut df)?;
+    super::records::write_table(&summary_path, &mut df, study.scene)?;
     if study.output.fields {
         stats.datasets = write_datasets(out, &df, &by_id, &state_col)?;
     }
@@ -257,55 +264,45 @@ fn write_datasets(
     let several = meshes.len() > 1;
     for ((nx, ny), rows) in &meshes {
         let path = out.join(if several { format!("fields_{nx}x{ny}.nc") } else { "fields.nc".to_string() });
-        let mut columns: Vec<CaseColumn> = Vec::new();
-        let cells: Vec<Record> =
-            rows.iter().map(|&r| parameter_cells(&by_id[ids[r].as_deref().unwrap_or("")])).collect();
-        columns.push(CaseColumn {
-            name: "case_id".into(),
-            units: "1".into(),
-            coordinate: true,
-            values: rows.iter().map(|&r| CaseValue::Text(ids[r].clone().unwrap_or_default())).collect(),
-        });
-        let registry = crate::study::registry::registry();
-        for (j, (name, _)) in cells[0].iter().enumerate() {
-            let def = registry.iter().find(|d| d.column == Some(name.as_str()));
-            let units = def.map_or("1", |d| if d.unit.is_empty() { "1" } else { d.unit });
-            columns.push(CaseColumn {
-                name: name.clone(),
-                units: units.into(),
-                coordinate: true,
-                values: cells.iter().map(|c| CaseValue::of(&c[j].1)).collect(),
-            });
-        }
-        let number = |name: &str| column_f64(df, name);
-        for (name, units) in [
-            ("strain_energy_mJ", "mJ"),
-            ("wrinkle_count", "1"),
-            ("wavelength_mm", "mm"),
-            ("max_abs_w_mm", "mm"),
-            ("negative_pivots", "1"),
+        let scene = by_id[ids[rows[0]].as_deref().unwrap_or("")].scene;
+        let cells: Vec<Record> = rows
+            .iter()
+            .map(|&r| {
+                let mut c = vec![("case_id".to_string(), Cell::Str(ids[r].clone()))];
+                c.extend(parameter_cells(&by_id[ids[r].as_deref().unwrap_or("")]));
+                c
+            })
+            .collect();
+        // The parameters as coordinates along `case` (list values, a path, stay in the summary).
+        let mut columns: Vec<CaseColumn> = (0..cells[0].len())
+            .filter(|&j| !matches!(cells[0][j].1, Cell::F64s(_) | Cell::U64s(_)))
+            .map(|j| case_column(&cells[0][j].0, &cells.iter().map(|c| &c[j].1).collect::<Vec<_>>(), true, scene))
+            .collect();
+        // The results: a few metrics, the state and the outcome.
+        let summary_cells = |name: &str| -> Vec<Cell> {
+            match df.column(name).map(|c| c.dtype().clone()) {
+                Ok(DataType::String) => column_str(df, name).into_iter().map(Cell::Str).collect(),
+                Ok(DataType::UInt64) => {
+                    column_f64(df, name).into_iter().map(|v| Cell::U64(v.map(|x| x as u64))).collect()
+                }
+                _ => column_f64(df, name).into_iter().map(Cell::F64).collect(),
+            }
+        };
+        for name in [
+            "strain_energy_mJ",
+            "crest_count",
+            "crest_spacing_central_mm",
+            "central_amplitude_mm",
+            "max_abs_w_mm",
+            "negative_pivots",
+            "outcome",
         ] {
-            let v = number(name);
-            columns.push(CaseColumn {
-                name: name.into(),
-                units: units.into(),
-                coordinate: false,
-                values: rows.iter().map(|&r| CaseValue::Number(v[r].unwrap_or(f64::NAN))).collect(),
-            });
+            let all = summary_cells(name);
+            let picked: Vec<&Cell> = rows.iter().map(|&r| &all[r]).collect();
+            columns.push(case_column(name, &picked, false, scene));
         }
-        columns.push(CaseColumn {
-            name: "state".into(),
-            units: "1".into(),
-            coordinate: false,
-            values: rows.iter().map(|&r| CaseValue::Number(state[r].map_or(f64::NAN, |s| s as f64))).collect(),
-        });
-        let outcome = column_str(df, "outcome");
-        columns.push(CaseColumn {
-            name: "outcome".into(),
-            units: "1".into(),
-            coordinate: false,
-            values: rows.iter().map(|&r| CaseValue::Text(outcome[r].clone().unwrap_or_default())).collect(),
-        });
+        let state_cells: Vec<Cell> = rows.iter().map(|&r| Cell::U64(state[r])).collect();
+        columns.push(case_column("state", &state_cells.iter().collect::<Vec<_>>(), false, scene));
         write_ensemble(&path, &columns, rows.len(), |i| {
             read_fields(&out.join("fields").join(format!("{}.nc", ids[rows[i]].as_deref().unwrap_or(""))))
         })?;

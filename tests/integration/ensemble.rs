@@ -88,7 +88,7 @@ fn u64s(df: &DataFrame, name: &str) -> Vec<Option<u64>> {
 #[test]
 fn groups_states_and_the_dataset_describe_the_seeds_and_resume_adds_seeds() {
     let out = tmp("grow");
-    let opts = RunOptions { out: out.clone(), jobs: 2, threads_per_case: 1, resume: false, shard: None, quiet: true };
+    let opts = RunOptions::quiet(&out, 2);
     let stats = study::run(&study_with_seeds(3), &opts).unwrap();
     assert_eq!(stats.ran, 6);
     let check = |seeds: u64| {

@@ -1,5 +1,12 @@
-"""A real client reads a study's outputs: xarray opens a field file, polars reads the summary
-and the history; dimensions, units and row counts are checked.
+"""Real clients read a study's outputs as their conventions mean them.
+
+- NetCDF-3 fields: xarray with both engines that read NetCDF-3 (`scipy`, `netcdf4`; h5netcdf
+  reads only NetCDF-4/HDF5), cf_xarray finds the UGRID mesh, cf_units parses every `units`,
+  every variable has a `long_name`, ugrid-checker reports no failed requirement, integers are
+  integers and the flags carry their meanings.
+- Parquet: polars and pyarrow; list columns are lists; the units and descriptions are in the
+  file's key-value metadata as JSON objects.
+- VTU/PVD: meshio reads the binary files; a PVD's time is the load where the loads are distinct.
 
 Usage: python3 tests/python/check_outputs.py OUT_DIR EXPECTED_CASES
 """
@@ -7,8 +14,51 @@ import glob
 import os
 import sys
 
+import json
+import subprocess
+
+import cf_units
+import cf_xarray  # noqa: F401  (registers the .cf accessor)
+import numpy as np
 import polars as pl
+import pyarrow.parquet as pq
 import xarray as xr
+
+
+def check_cf(ds: xr.Dataset, name: str) -> None:
+    """Every variable has a long_name and CF-parsable units (string variables have none)."""
+    # cfchecks 4.1 knows CF up to 1.8 and reports UGRID's cf_role values as its only errors.
+    assert ds.attrs["Conventions"] == "CF-1.8 UGRID-1.0", ds.attrs["Conventions"]
+    for v in list(ds.variables):
+        attrs = ds[v].attrs
+        assert "long_name" in attrs, f"{name}: {v} has no long_name"
+        if ds[v].dtype.kind in "OSU":
+            assert "units" not in attrs, f"{name}: string variable {v} has units"
+        elif "units" in attrs:
+            cf_units.Unit(attrs["units"])  # raises on a unit udunits does not know
+    roles = ds.cf.cf_roles
+    assert roles.get("mesh_topology") == ["mesh"], roles
+    assert roles.get("face_node_connectivity") == ["connectivity"], roles
+    state = ds["membrane_state"]
+    assert state.dtype == np.int32 and list(state.attrs["flag_values"]) == [-1, 0, 1, 2]
+    assert state.attrs["flag_meanings"] == "unknown taut wrinkled slack"
+
+
+def check_ugrid(path: str) -> None:
+    """ugrid-checker: no failed requirement (advisories allowed)."""
+    run = subprocess.run(["ugrid-checker", "-e", path], capture_output=True, text=True)
+    assert run.returncode == 0 and "No problems found" in run.stdout, run.stdout + run.stderr
+
+
+def check_parquet_metadata(path: str) -> None:
+    """Units and descriptions of every column in the file's key-value metadata."""
+    meta = pq.ParquetFile(path).metadata.metadata
+    long_names = json.loads(meta[b"long_names"])
+    units = json.loads(meta[b"units"])
+    columns = pq.read_schema(path).names
+    assert set(long_names) == set(columns), path
+    for column, unit in units.items():
+        cf_units.Unit(unit)
 
 
 def main(out: str, expected_cases: int) -> None:
@@ -32,26 +82,34 @@ def main(out: str, expected_cases: int) -> None:
     assert set(history["phase"].unique().to_list()) <= {"dr", "nr", "descent", "level"}
     assert history.filter(pl.col("phase") == "level")["event"].str.starts_with("level:").all()
     assert set(history["case_id"].unique().to_list()) <= set(summary["case_id"].to_list())
+    for table in glob.glob(os.path.join(out, "*.parquet")):
+        check_parquet_metadata(table)
+    assert summary.schema["seed"] == pl.UInt64 and summary.schema["load_path"] == pl.List(pl.Float64)
     fields = sorted(f for f in glob.glob(os.path.join(out, "fields", "*.nc")) if not f.endswith(".path.nc"))
     assert len(fields) == expected_cases, f"{len(fields)} field files"
     for f in fields:
-        # The scipy engine is xarray's default for NetCDF-3 when netCDF4 is absent; a global
-        # attribute that shadows netcdf_file's own (e.g. "mode") breaks it on close.
+        # scipy and netcdf4 both read NetCDF-3 (h5netcdf does not); a global attribute that
+        # shadows netcdf_file's own (e.g. "mode") breaks the scipy engine on close.
         with xr.open_dataset(f, engine="scipy") as ds:
             assert "mode" not in ds.attrs and ds.attrs["imperfection_mode"] in ("geometry", "displacement")
-        with xr.open_dataset(f) as ds:
+        check_ugrid(f)
+        with xr.open_dataset(f, engine="netcdf4") as ds:
+            check_cf(ds, f)
             row = summary.filter(pl.col("case_id") == ds.attrs["case_id"])
             assert row.height == 1
+            # Numbers stay numbers: integer attributes are integers, not text or floats.
+            assert isinstance(ds.attrs["seed"], (int, np.integer)) and ds.attrs["seed"] == row["seed"][0]
+            assert isinstance(ds.attrs.get("nx", 0), (int, np.integer))
             assert ds.sizes["corner"] == 4 and ds.sizes["component"] == 3
             assert ds.sizes["element"] == row["n_elements"][0]
+            assert {"x", "y", "z"} <= set(ds.coords), "node coordinates are coordinates"
             for v in ["x", "y", "z", "u_x", "u_y", "u_z"]:
                 assert ds[v].dims == ("node",) and ds[v].attrs["units"] == "mm", v
             assert ds["director"].dims == ("node", "component")
-            assert ds["connectivity"].dims == ("element", "corner")
+            assert ds["connectivity"].dims == ("element", "corner") and ds["connectivity"].dtype == np.int32
             assert int(ds["connectivity"].max()) < ds.sizes["node"]
             assert ds["sigma_1"].attrs["units"] == "MPa"
             assert (ds["sigma_1"] >= ds["sigma_2"]).all()
-            assert ds.attrs["Conventions"].startswith("CF")
     # Monte Carlo outputs: groups and states agree with the summary, and one dataset holds
     # every case of the mesh with the parameters as coordinates.
     groups = pl.read_parquet(os.path.join(out, "groups.parquet"))
@@ -61,13 +119,19 @@ def main(out: str, expected_cases: int) -> None:
     assert states["n_cases"].sum() == groups["n_converged"].sum() == summary["state"].count()
     for m in ["strain_energy_mJ_mean", "strain_energy_mJ_std", "strain_energy_mJ_ci95", "share_stable", "n_states"]:
         assert m in groups.columns, m
+    assert groups.schema["crest_counts"] == pl.List(pl.UInt64) and states.schema["seeds"] == pl.List(pl.UInt64)
+    for g in groups.iter_rows(named=True):
+        assert sum(g["crest_count_cases"]) == g["n_converged"] - summary.filter(
+            (pl.col("group") == g["group"]) & pl.col("converged") & pl.col("crest_count").is_null()).height
     joined = summary.join(states.select(["group", "state", "n_cases"]), on=["group", "state"], how="inner")
     assert joined.height == summary["state"].count()
     datasets = sorted(glob.glob(os.path.join(out, "fields*.nc")))
     assert datasets, "fields.nc"
     stacked = 0
     for f in datasets:
+        check_ugrid(f)
         with xr.open_dataset(f) as ds:
+            check_cf(ds, f)
             stacked += ds.sizes["case"]
             assert "seed" in ds.coords and "case_id" in ds.coords
             assert ds["u_z"].dims == ("case", "node") and ds["sigma_1"].dims == ("case", "element")
@@ -79,31 +143,33 @@ def main(out: str, expected_cases: int) -> None:
             energy = summary.filter(pl.col("case_id") == ids[0])["strain_energy_mJ"][0]
             assert abs(float(ds["strain_energy_mJ"].values[0]) - energy) <= 1e-12 * abs(energy)
     assert stacked == len(fields), f"{stacked} cases in {datasets}, {len(fields)} field files"
-    # ParaView files, when the study asked for them: well-formed VTK XML whose sizes match the
-    # NetCDF fields, listed in cases.pvd.
+    # ParaView files, when the study asked for them: binary VTK XML that meshio reads, whose
+    # fields are the NetCDF ones, listed in cases.pvd with the load as time where the loads
+    # are distinct, and the case's load and seed as field data.
     vtus = sorted(glob.glob(os.path.join(out, "vtu", "*.vtu")))
     if vtus:
         import xml.etree.ElementTree as ET
-        listed = [d.get("file") for d in ET.parse(os.path.join(out, "cases.pvd")).getroot().iter("DataSet")]
-        assert sorted(os.path.join(out, f) for f in listed) == vtus, (listed, vtus)
+        import meshio
+        sets = list(ET.parse(os.path.join(out, "cases.pvd")).getroot().iter("DataSet"))
+        assert sorted(os.path.join(out, d.get("file")) for d in sets) == vtus, (sets, vtus)
         for v in vtus:
-            piece = ET.parse(v).getroot().find("UnstructuredGrid/Piece")
-            with xr.open_dataset(os.path.join(out, "fields", os.path.basename(v)[:-4] + ".nc")) as ds:
-                assert int(piece.get("NumberOfPoints")) == ds.sizes["node"]
-                assert int(piece.get("NumberOfCells")) == ds.sizes["element"]
-                u = [float(x) for x in piece.find("PointData/DataArray[@Name='u']").text.split()]
-                assert len(u) == 3 * ds.sizes["node"] and abs(u[2] - float(ds["u_z"][0])) < 1e-12
-            types = piece.find("Cells/DataArray[@Name='types']").text.split()
-            assert set(types) == {"9"} and len(types) == int(piece.get("NumberOfCells"))
-            # A real VTK reader (meshio) opens it; its point data is the NetCDF field.
-            import meshio
-            import numpy as np
+            assert 'format="binary"' in open(v).read(4096), f"{v} is not binary"
             m = meshio.read(v)
-            with xr.open_dataset(os.path.join(out, "fields", os.path.basename(v)[:-4] + ".nc")) as ds:
+            case_id = os.path.basename(v)[:-4]
+            row = summary.filter(pl.col("case_id") == case_id)
+            with xr.open_dataset(os.path.join(out, "fields", case_id + ".nc")) as ds:
                 u = np.stack([ds["u_x"].values, ds["u_y"].values, ds["u_z"].values], axis=1)
                 assert np.array_equal(m.point_data["u"], u), "vtu u against the NetCDF u"
                 assert np.array_equal(m.cells_dict["quad"], ds["connectivity"].values)
                 assert np.array_equal(np.ravel(m.cell_data_dict["sigma_1"]["quad"]), ds["sigma_1"].values, equal_nan=True)
+            assert int(np.ravel(m.field_data["seed"])[0]) == row["seed"][0]
+        key = next(k for k in ("load_N", "delta_mm", "load_factor") if summary[k].null_count() < summary.height)
+        load = {r["case_id"]: r[key] for r in summary.iter_rows(named=True)}
+        listed = [load[os.path.basename(d.get("file"))[:-4]] for d in sets]
+        times = [float(d.get("timestep")) for d in sets]
+        assert times == (listed if len(set(listed)) == len(listed) else list(range(len(sets)))), (times, listed)
+    else:
+        assert not os.path.exists(os.path.join(out, "vtu")), "no vtu/ unless the study asks for it"
     tf = summary.filter(pl.col("element") == "membrane_tf") if "element" in summary.columns else summary.clear()
     if tf.height:
         # The tension field: in-plane columns and estimates present, no measured wrinkles.
@@ -134,6 +200,7 @@ def check_path(out: str, summary: pl.DataFrame) -> None:
         assert last[key][0] == rows[key][-1], "the case's load is its last level"
         with xr.open_dataset(os.path.join(out, "fields", case_id + ".path.nc")) as ds, \
                 xr.open_dataset(os.path.join(out, "fields", case_id + ".nc")) as final:
+            check_cf(ds, case_id + ".path.nc")
             assert ds.sizes["level"] == rows.height and key in ds.coords
             assert ds[key].values.tolist() == rows[key].to_list()
             assert ds["u_z"].dims == ("level", "node")
@@ -148,7 +215,9 @@ def check_path(out: str, summary: pl.DataFrame) -> None:
             import meshio
             import numpy as np
             sets = list(ET.parse(pvd).getroot().iter("DataSet"))
-            assert [float(d.get("timestep")) for d in sets] == list(range(rows.height))
+            loads = rows[key].to_list()
+            times = loads if len(set(loads)) == len(loads) else list(range(rows.height))
+            assert [float(d.get("timestep")) for d in sets] == times
             assert [float(d.get("name").split(": ")[1]) for d in sets] == rows[key].to_list()
             with xr.open_dataset(os.path.join(out, "fields", case_id + ".path.nc")) as ds:
                 for k, d in enumerate(sets):
