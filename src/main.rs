@@ -10,7 +10,8 @@ use wrinkle::study::{self, RunOptions, Shard, Study};
 #[command(
     name = "wrinkle",
     version,
-    about = "Wrinkling analysis of thin membranes with nonlinear MITC4 shells (units: mm, N, MPa, s)"
+    about = "Wrinkling analysis of thin membranes with nonlinear MITC4 shells (units: mm, N, MPa, s)",
+    after_help = "Exit codes: 0 done; 1 `verify` found a failing row, or --strict a case missing, not converged or on a saddle; 2 bad input (named by file, line and key) or an output that could not be written."
 )]
 struct Cli {
     #[command(subcommand)]
@@ -19,7 +20,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Expand and run a study; exit 0 when it ran (cases that did not converge are rows too).
+    /// Expand and run a study. Exit 0 when it ran (cases that did not converge are rows too);
+    /// with --strict, 1 when a case failed or ended on a saddle; 2 on bad input or a write error.
     Run {
         /// The study file (TOML).
         study: PathBuf,
@@ -36,19 +38,28 @@ enum Command {
         /// Skip cases whose outputs are complete; redo torn ones.
         #[arg(long)]
         resume: bool,
-        /// Run only every N-th case starting at I (0-based), e.g. 0/4.
+        /// Run shard K of N (K from 1 to N: the cases whose 0-based grid index i has
+        /// i mod N = K - 1), e.g. 1/4; or `slurm` for the array task's shard
+        /// (SLURM_ARRAY_TASK_ID, _MIN, _STEP, _COUNT).
         #[arg(long, value_parser = parse_shard)]
         shard: Option<Shard>,
         /// No progress output.
         #[arg(long)]
         quiet: bool,
+        /// Write into a folder that holds another study's outputs.
+        #[arg(long)]
+        force: bool,
+        /// Exit 1 unless every selected case ended on a stable equilibrium.
+        #[arg(long)]
+        strict: bool,
     },
     /// Print the expanded cases (id and parameters) without solving.
     Cases {
         /// The study file (TOML).
         study: PathBuf,
     },
-    /// Combine the outputs of several runs (e.g. shards) into one folder.
+    /// Combine the outputs of several runs (e.g. shards) into one folder, with its report and
+    /// plots; names the study's cases that no input holds.
     Merge {
         /// Output folders of the runs.
         #[arg(required = true)]
@@ -59,6 +70,9 @@ enum Command {
         /// Merge runs of different studies (their study.toml differ); the first one's is kept.
         #[arg(long)]
         force: bool,
+        /// Exit 1 when a case of the study is missing, failed or ended on a saddle.
+        #[arg(long)]
+        strict: bool,
     },
     /// Rewrite groups.parquet, states.parquet, fields.nc, report.md and plots/ of an output
     /// folder (e.g. one written by an older wrinkle).
@@ -83,6 +97,33 @@ fn fail(message: impl std::fmt::Display) -> ExitCode {
     ExitCode::from(2)
 }
 
+/// What a run will do, before it starts: warnings, the estimated time, shared cores.
+fn announce(s: &Study, jobs: usize, threads_per_case: usize, cores: usize) {
+    for w in s.warnings() {
+        eprintln!("warning: {w}");
+    }
+    if jobs * threads_per_case > cores {
+        eprintln!("note: --jobs {jobs} × --threads-per-case {threads_per_case} threads on {cores} cores: they will share cores (wall_s grows, results do not change)");
+    }
+    let total: f64 = s.cases().iter().map(|c| study::cost::estimate(c).seconds).sum();
+    eprintln!(
+        "{}: {} cases, estimated {} in all, about {} with {jobs} jobs (rough: within a factor of 2-3; wrinkle cases lists each)",
+        s.name,
+        s.cases().len(),
+        study::cost::duration(total),
+        study::cost::duration(total / jobs as f64)
+    );
+}
+
+/// Exit 1 under --strict when a case is missing, failed or ended on a saddle.
+fn strict_exit(strict: bool, st: &study::RunStats) -> ExitCode {
+    if strict && !st.strict_ok() {
+        eprintln!("--strict: not every case ended on a stable equilibrium ({})", st.outcomes());
+        return ExitCode::FAILURE;
+    }
+    ExitCode::SUCCESS
+}
+
 fn main() -> ExitCode {
     match Cli::parse().command {
         Command::Verify { csv } => {
@@ -98,11 +139,14 @@ fn main() -> ExitCode {
         Command::Cases { study } => match Study::load(&study) {
             Err(e) => fail(e),
             Ok(s) => {
+                for w in s.warnings() {
+                    eprintln!("warning: {w}");
+                }
                 let cases = s.cases();
                 let mut out = std::io::stdout().lock();
                 let mut total = 0.0;
                 for c in &cases {
-                    let params: Vec<String> = c.parameters().iter().map(|(k, v)| format!("{k}={v}")).collect();
+                    let params: Vec<String> = c.listing().iter().map(|(k, v)| format!("{k}={v}")).collect();
                     let cost = study::cost::estimate(c);
                     total += cost.seconds;
                     let size = format!(
@@ -121,7 +165,7 @@ fn main() -> ExitCode {
                 ExitCode::SUCCESS
             }
         },
-        Command::Run { study, out, jobs, threads_per_case, resume, shard, quiet } => {
+        Command::Run { study, out, jobs, threads_per_case, resume, shard, quiet, force, strict } => {
             let s = match Study::load(&study) {
                 Ok(s) => s,
                 Err(e) => return fail(e),
@@ -134,31 +178,27 @@ fn main() -> ExitCode {
             }
             let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
             let jobs = jobs.unwrap_or((cores / threads_per_case).max(1));
-            if jobs * threads_per_case > cores && !quiet {
-                eprintln!("note: --jobs {jobs} × --threads-per-case {threads_per_case} threads on {cores} cores: they will share cores (wall_s grows, results do not change)");
+            if !quiet {
+                announce(&s, jobs, threads_per_case, cores);
             }
             let out = out.unwrap_or_else(|| PathBuf::from("outputs").join(&s.name));
-            if !quiet {
-                let total: f64 = s.cases().iter().map(|c| study::cost::estimate(c).seconds).sum();
-                eprintln!(
-                    "{}: {} cases, estimated {} in all, about {} with {jobs} jobs (rough: within a factor of 2-3; wrinkle cases lists each)",
-                    s.name,
-                    s.cases().len(),
-                    study::cost::duration(total),
-                    study::cost::duration(total / jobs as f64)
-                );
-            }
-            let opts = RunOptions { out: out.clone(), jobs, threads_per_case, resume, shard, quiet };
+            let opts = RunOptions { out: out.clone(), jobs, threads_per_case, resume, shard, quiet, force };
             match study::run(&s, &opts) {
                 Err(e) => fail(e),
                 Ok(st) => {
                     if !quiet {
                         eprintln!(
-                            "{}: {} cases ({} skipped as complete, {} solved, {} not converged, {} set-up failures) in {:.1} s -> {}",
-                            s.name, st.selected, st.skipped, st.ran, st.not_converged, st.setup_failed, st.wall_s, out.display()
+                            "{}: {} cases ({} skipped as complete, {} solved): {}, in {:.1} s -> {}",
+                            s.name,
+                            st.selected,
+                            st.skipped,
+                            st.ran,
+                            st.outcomes(),
+                            st.wall_s,
+                            out.display()
                         );
                     }
-                    ExitCode::SUCCESS
+                    strict_exit(strict, &st)
                 }
             }
         }
@@ -172,11 +212,29 @@ fn main() -> ExitCode {
                 ExitCode::SUCCESS
             }
         },
-        Command::Merge { inputs, out, force } => match study::merge(&inputs, &out, force) {
+        Command::Merge { inputs, out, force, strict } => match study::merge(&inputs, &out, force) {
             Err(e) => fail(e),
-            Ok(n) => {
-                eprintln!("merged {n} cases into {}", out.display());
-                ExitCode::SUCCESS
+            Ok(st) => {
+                eprintln!(
+                    "merged {} of the study's {} cases into {}: {}",
+                    st.finished(),
+                    st.selected,
+                    out.display(),
+                    st.outcomes()
+                );
+                if !st.missing.is_empty() {
+                    let shown: Vec<&str> = st.missing.iter().take(10).map(String::as_str).collect();
+                    let more = if st.missing.len() > 10 {
+                        format!(" and {} more", st.missing.len() - 10)
+                    } else {
+                        String::new()
+                    };
+                    eprintln!(
+                        "missing (no input holds them; run their shards, then merge again): {}{more}",
+                        shown.join(", ")
+                    );
+                }
+                strict_exit(strict, &st)
             }
         },
     }

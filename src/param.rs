@@ -445,6 +445,13 @@ impl Params {
             .collect()
     }
 
+    /// `id_parameters` without those that do not apply to the scene.
+    pub fn applying_id_parameters(&self) -> Vec<(&'static str, String)> {
+        let applying: Vec<&str> =
+            self.entries.iter().filter(|(d, _)| (d.applies)(self.scene)).filter_map(|(d, _)| d.column).collect();
+        self.id_parameters().into_iter().filter(|(k, _)| applying.contains(k)).collect()
+    }
+
     /// False when a parameter holds a non-default value in a case where it means nothing.
     pub fn all_relevant(&self) -> bool {
         self.entries.iter().all(|(d, v)| *v == d.default_in(self.scene) || (d.relevant)(self))

@@ -13,7 +13,7 @@ use crate::output::parquet::HistoryRecord;
 use crate::param::Params;
 use crate::post::wrinkles::{element_stresses, ElementStress};
 use crate::scene::imperfection::Pattern;
-use crate::solver::{solve, FactorError, SolveReport};
+use crate::solver::{solve_observed, FactorError, Observer, SolveReport};
 
 /// Everything a finished case produces.
 #[derive(Clone, Debug)]
@@ -107,6 +107,16 @@ fn history_rows(case_id: &str, report: &SolveReport, offset: u64) -> Vec<History
 /// nothing for the toggle, whose load is a force. A level that ends without converging ends
 /// the path there.
 pub fn run_case(case: &Case, section_at: Option<f64>) -> (CaseResult, Option<CaseError>) {
+    run_case_observed(case, section_at, None)
+}
+
+/// `run_case`, with an observer that each level's solve calls every `every` (the runner's
+/// heartbeat on a terminal).
+pub fn run_case_observed(
+    case: &Case,
+    section_at: Option<f64>,
+    mut observer: Option<(&mut dyn Observer, std::time::Duration)>,
+) -> (CaseResult, Option<CaseError>) {
     let levels = crate::scene::levels(&case.params);
     let with_path = !case.params.levels(&crate::scene::PATH).is_empty();
     let mut total = CaseMetrics::setup_failed();
@@ -135,7 +145,11 @@ pub fn run_case(case: &Case, section_at: Option<f64>) -> (CaseResult, Option<Cas
             },
         };
         let Built { model, start, probe } = built;
-        let report = match solve(&model, &case.solver, &mut state, load_factor) {
+        let watch = match observer {
+            Some((ref mut o, every)) => Some((&mut **o as &mut dyn Observer, every)),
+            None => None,
+        };
+        let report = match solve_observed(&model, &case.solver, &mut state, load_factor, watch) {
             Ok(r) => r,
             Err(e) => {
                 return (CaseResult { metrics: if k == 0 { total } else { result.metrics }, ..result }, Some(e.into()))

@@ -95,6 +95,46 @@ impl Case {
         out
     }
 
+    /// `parameters()` without those that mean nothing in its scene (a mesh file's `nx`, `ny`),
+    /// with the mesh file's name: what `wrinkle cases` and the report list.
+    pub fn listing(&self) -> Vec<(&'static str, String)> {
+        let mut out = vec![("scene", self.scene.name().to_string())];
+        if let Some(m) = &self.mesh_file {
+            out.push(("mesh_file", m.file.display().to_string()));
+            out.push(("mesh_hash", format!("{:016x}", m.hash)));
+        }
+        out.extend(self.params.applying_id_parameters());
+        out
+    }
+
+    /// What a reader needs to tell the case from its neighbours, for titles and heartbeats:
+    /// scene (a mesh file by its name), load or path, seed, method and element size, e.g.
+    /// `shear δ = 3 mm, seed 2, lbfgs, h = 2.00 mm`.
+    pub fn describe(&self) -> String {
+        let scene = match &self.mesh_file {
+            Some(m) => m.file.file_name().map_or("mesh".into(), |f| f.to_string_lossy().into_owned()),
+            None => self.scene.name().to_string(),
+        };
+        let path = self.params.levels(&crate::scene::PATH);
+        let load = if path.is_empty() {
+            crate::scene::load_text(self.scene, self.load())
+        } else {
+            let (symbol, unit) = crate::scene::load_symbol(self.scene);
+            let levels: Vec<String> = path.iter().map(|l| format!("{l}")).collect();
+            format!("{symbol} = {} {unit}", levels.join("→")).trim_end().to_string()
+        };
+        let mut parts = vec![format!("{scene} {load}")];
+        if self.scene.is_membrane() {
+            parts.push(format!("seed {}", self.params.u64(&crate::scene::imperfection::SEED)));
+        }
+        parts.push(self.method_label());
+        let size = crate::scene::size(&self.params, self.mesh_file.as_deref());
+        if size.element_size_mm.is_finite() {
+            parts.push(format!("h = {:.2} mm", size.element_size_mm));
+        }
+        parts.join(", ")
+    }
+
     /// δ (mm) or P (N).
     pub fn load(&self) -> f64 {
         crate::scene::load(&self.params)

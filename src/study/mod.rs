@@ -6,8 +6,10 @@ pub mod case;
 pub mod config;
 pub mod cost;
 pub mod ensemble;
+pub mod folder;
 pub mod grid;
 pub mod measure;
+pub mod merge;
 pub mod params;
 pub mod pattern;
 pub mod records;
@@ -15,11 +17,13 @@ pub mod registry;
 pub mod report;
 pub mod runner;
 pub mod sequence;
+pub mod writer;
 
 pub use crate::scene::SceneKind;
 pub use config::Study;
 pub use grid::Case;
-pub use runner::{merge, run, RunOptions, RunStats, Shard};
+pub use merge::merge;
+pub use runner::{run, RunOptions, RunStats, Shard};
 
 use std::path::PathBuf;
 

@@ -13,7 +13,7 @@ fn tmp(name: &str) -> PathBuf {
 }
 
 fn opts(out: &Path, jobs: usize) -> RunOptions {
-    RunOptions { out: out.to_path_buf(), jobs, threads_per_case: 1, resume: false, shard: None, quiet: true }
+    RunOptions::quiet(out, jobs)
 }
 
 /// A toggle on one element per member: each case solves in about a millisecond.
@@ -68,17 +68,17 @@ fn an_empty_shard_succeeds_and_merges() {
     let dirs: Vec<PathBuf> = (0..8).map(|i| tmp(&format!("shard{i}"))).collect();
     let mut selected = 0;
     for (i, d) in dirs.iter().enumerate() {
-        let st = study::run(&s, &RunOptions { shard: Some(Shard { index: i, count: 8 }), ..opts(d, 1) }).unwrap();
+        let st = study::run(&s, &RunOptions { shard: Some(Shard { number: i + 1, count: 8 }), ..opts(d, 1) }).unwrap();
         selected += st.selected;
     }
     assert_eq!(selected, 3);
     assert_eq!(
         wrinkle::output::parquet::read(&dirs[5].join("summary.parquet")).unwrap().height(),
         0,
-        "shard 5/8 is empty"
+        "shard 6/8 is empty"
     );
     let merged = tmp("merged");
-    assert_eq!(study::merge(&dirs, &merged, false).unwrap(), 3);
+    assert_eq!(study::merge(&dirs, &merged, false).unwrap().finished(), 3);
     assert_eq!(summary_without_wall_time(&merged).height(), 3);
     for d in dirs.iter().chain([&merged]) {
         let _ = std::fs::remove_dir_all(d);
@@ -105,20 +105,68 @@ fn merging_different_studies_is_refused_unless_forced() {
     }
 }
 
-/// Item 10: temporary files of a killed run are removed when the study runs again.
+/// A process id that no process has now: a child that has ended.
+fn ended_pid() -> u32 {
+    let mut child = std::process::Command::new("true").spawn().unwrap();
+    child.wait().unwrap();
+    child.id()
+}
+
+/// Item 10 and issue 33, defect 6: temporary files of a killed run are removed when the study
+/// runs again; those of a live process (another run writing the folder) are kept.
 #[test]
 fn resume_removes_the_temporary_files_of_a_killed_run() {
     let out = tmp("stale");
     let s = Study::parse(&tiny("stale", 2, ""), Path::new("s.toml")).unwrap();
     study::run(&s, &opts(&out, 1)).unwrap();
-    for (sub, name) in
-        [("cases", ".x.summary.parquet.tmp-4242"), ("fields", ".y.nc.tmp-17"), ("", ".summary.parquet.tmp-99")]
-    {
+    let dead = ended_pid();
+    for (sub, name) in [
+        ("cases", format!(".x.summary.parquet.tmp-{dead}")),
+        ("fields", format!(".y.nc.tmp-{dead}")),
+        ("", format!(".summary.parquet.tmp-{dead}")),
+    ] {
         std::fs::write(out.join(sub).join(name), b"torn").unwrap();
     }
-    assert_eq!(temporaries(&out).len(), 3);
+    // PID 1 lives as long as the machine does.
+    let live = out.join("fields").join(".z.nc.tmp-1");
+    std::fs::write(&live, b"being written").unwrap();
+    assert_eq!(temporaries(&out).len(), 4);
     study::run(&s, &RunOptions { resume: true, ..opts(&out, 1) }).unwrap();
-    assert!(temporaries(&out).is_empty(), "{:?}", temporaries(&out));
+    assert_eq!(temporaries(&out), vec![live], "only the live process's file is left");
+    let _ = std::fs::remove_dir_all(out);
+}
+
+/// Issue 33, defect 6: while a run holds the folder's lock, a second run or merge into it is
+/// refused naming the process; a lock whose process is gone is taken over.
+#[test]
+fn a_second_run_into_a_folder_in_use_is_refused_and_a_stale_lock_is_taken_over() {
+    let (out, done) = (tmp("lock"), tmp("lock-done"));
+    let s = Study::parse(&tiny("lock", 1, ""), Path::new("s.toml")).unwrap();
+    study::run(&s, &opts(&done, 1)).unwrap();
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join(".lock"), "1\n").unwrap();
+    let err = study::run(&s, &opts(&out, 1)).expect_err("process 1 holds the lock").to_string();
+    assert!(err.contains("process 1") && err.contains(".lock"), "{err}");
+    let merged = study::merge(std::slice::from_ref(&done), &out, false).expect_err("merge refused too").to_string();
+    assert!(merged.contains("process 1"), "{merged}");
+    std::fs::write(out.join(".lock"), format!("{}\n", ended_pid())).unwrap();
+    study::run(&s, &opts(&out, 1)).expect("a stale lock is taken over");
+    assert!(!out.join(".lock").exists(), "released at the end");
+    for d in [out, done] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
+
+/// Issue 33, defect 5: a folder that holds another study's outputs is refused without --force.
+#[test]
+fn a_folder_of_another_study_is_refused_without_force() {
+    let out = tmp("owner");
+    let a = Study::parse(&tiny("first", 1, ""), Path::new("a.toml")).unwrap();
+    let b = Study::parse(&tiny("second", 1, ""), Path::new("b.toml")).unwrap();
+    study::run(&a, &opts(&out, 1)).unwrap();
+    let err = study::run(&b, &opts(&out, 1)).expect_err("another study's folder").to_string();
+    assert!(err.contains("'first'") && err.contains("--force"), "{err}");
+    study::run(&b, &RunOptions { force: true, ..opts(&out, 1) }).expect("forced");
     let _ = std::fs::remove_dir_all(out);
 }
 

@@ -30,7 +30,7 @@ fn tmp(name: &str) -> PathBuf {
 }
 
 fn opts(out: &Path, jobs: usize) -> RunOptions {
-    RunOptions { out: out.to_path_buf(), jobs, threads_per_case: 1, resume: false, shard: None, quiet: true }
+    RunOptions::quiet(out, jobs)
 }
 
 /// The error message for a study text (must be an error).
@@ -288,20 +288,61 @@ fn the_newton_phase_key_adds_hybrid_cases_only_and_keeps_the_old_ids() {
     );
 }
 
+/// Shards count from 1 (`1/2` is the first half, `2/2` the second); merging both gives the full
+/// study, merging one names the other's cases as missing and fails `--strict`.
 #[test]
 fn shards_merge_into_the_full_study() {
     let s = parse(SMALL).unwrap();
-    let (full, s0, s1, merged) = (tmp("full"), tmp("shard0"), tmp("shard1"), tmp("merged"));
+    let (full, s1, s2, merged, half) = (tmp("full"), tmp("shard1"), tmp("shard2"), tmp("merged"), tmp("half"));
     study::run(&s, &opts(&full, 2)).unwrap();
-    let r0 = study::run(&s, &RunOptions { shard: Some(Shard { index: 0, count: 2 }), ..opts(&s0, 1) }).unwrap();
     let r1 = study::run(&s, &RunOptions { shard: Some("1/2".parse().unwrap()), ..opts(&s1, 1) }).unwrap();
-    assert_eq!(r0.selected + r1.selected, 4);
-    assert_eq!(study::merge(&[s0.clone(), s1.clone()], &merged, false).unwrap(), 4);
+    let r2 = study::run(&s, &RunOptions { shard: Some("2/2".parse().unwrap()), ..opts(&s2, 1) }).unwrap();
+    assert_eq!((r1.selected, r2.selected), (2, 2));
+    let first: Vec<String> = s.cases().iter().filter(|c| c.index % 2 == 0).map(|c| c.id.clone()).collect();
+    let ids = summary_without_wall_time(&s1).column("case_id").unwrap().str().unwrap().clone();
+    let ids: Vec<String> = (0..ids.len()).filter_map(|i| ids.get(i).map(str::to_string)).collect();
+    let (mut ids, mut first) = (ids, first);
+    ids.sort();
+    first.sort();
+    assert_eq!(ids, first, "1/2 holds grid indices 0, 2");
+    let both = study::merge(&[s1.clone(), s2.clone()], &merged, false).unwrap();
+    assert_eq!((both.finished(), both.missing.len()), (4, 0));
     assert!(summary_without_wall_time(&full).equals_missing(&summary_without_wall_time(&merged)));
-    assert!("2/2".parse::<Shard>().is_err() && "1/0".parse::<Shard>().is_err() && "a/2".parse::<Shard>().is_err());
-    for d in [full, s0, s1, merged] {
+    assert!(merged.join("report.md").is_file(), "merge writes the report");
+    let one = study::merge(std::slice::from_ref(&s1), &half, false).unwrap();
+    let second: Vec<String> = s.cases().iter().filter(|c| c.index % 2 == 1).map(|c| c.id.clone()).collect();
+    assert_eq!((one.finished(), &one.missing), (2, &second));
+    assert!(!one.strict_ok() && both.strict_ok() == (both.saddle + both.failed + both.setup_failed == 0));
+    for bad in ["0/2", "3/2", "1/0", "a/2", "2"] {
+        assert!(bad.parse::<Shard>().is_err(), "{bad} is refused");
+    }
+    assert!("0/2".parse::<Shard>().unwrap_err().contains("count from 1"));
+    for d in [full, s1, s2, merged, half] {
         let _ = std::fs::remove_dir_all(d);
     }
+}
+
+/// `--shard slurm` with these environment variables.
+fn slurm(vars: &[(&str, &str)]) -> Result<Shard, String> {
+    Shard::from_slurm(|name| vars.iter().find(|(k, _)| *k == name).map(|(_, v)| v.to_string()))
+}
+
+/// `--shard slurm`: K = (task id − min)/step + 1 of the array's count.
+#[test]
+fn the_slurm_shard_comes_from_the_array_task() {
+    let task = |id, min, count| {
+        slurm(&[("SLURM_ARRAY_TASK_ID", id), ("SLURM_ARRAY_TASK_MIN", min), ("SLURM_ARRAY_TASK_COUNT", count)])
+    };
+    assert_eq!(task("1", "1", "4"), Ok(Shard { number: 1, count: 4 }));
+    assert_eq!(task("0", "0", "4"), Ok(Shard { number: 1, count: 4 }));
+    assert_eq!(task("7", "4", "4"), Ok(Shard { number: 4, count: 4 }));
+    assert!(task("9", "4", "4").is_err(), "task 9 of 4..7");
+    let stepped = [("SLURM_ARRAY_TASK_ID", "5"), ("SLURM_ARRAY_TASK_MIN", "1"), ("SLURM_ARRAY_TASK_STEP", "2")];
+    assert_eq!(
+        slurm(&[stepped.as_slice(), &[("SLURM_ARRAY_TASK_COUNT", "4")]].concat()),
+        Ok(Shard { number: 3, count: 4 })
+    );
+    assert!(slurm(&[]).unwrap_err().contains("SLURM_ARRAY_TASK_ID is not set"));
 }
 
 /// Per-case files written by 0.2.0 have no `schema_version` and lack the columns added since:
@@ -380,44 +421,121 @@ fn a_study_named_with_quotes_runs_and_its_study_toml_runs_again_to_the_same_case
     let _ = std::fs::remove_dir_all(out);
 }
 
-/// `[output] vtu = true`: one VTK XML file per case with the mesh's points and cells, the
-/// displacements of the NetCDF fields, and a `cases.pvd` listing every case.
+/// Standard base64 decoding (RFC 4648), independent of the writer's encoder.
+fn unbase64(text: &str) -> Vec<u8> {
+    let value = |c: u8| match c {
+        b'A'..=b'Z' => c - b'A',
+        b'a'..=b'z' => c - b'a' + 26,
+        b'0'..=b'9' => c - b'0' + 52,
+        b'+' => 62,
+        b'/' => 63,
+        _ => panic!("not base64: {c}"),
+    };
+    let mut out = Vec::new();
+    for quad in text.trim().as_bytes().chunks(4) {
+        let pad = quad.iter().filter(|&&c| c == b'=').count();
+        let n = quad.iter().filter(|&&c| c != b'=').fold(0u32, |n, &c| n << 6 | u32::from(value(c))) << (6 * pad);
+        out.extend_from_slice(&n.to_be_bytes()[1..4 - pad]);
+    }
+    out
+}
+
+/// The values of a binary VTK data array `name` (Float64, Int64, Int32 or UInt8) as f64, after
+/// its UInt64 byte count, which must match.
+fn vtu_array(vtu: &str, name: &str) -> Vec<f64> {
+    let tag = vtu
+        .split(&format!("Name=\"{name}\""))
+        .next()
+        .unwrap()
+        .rsplit("type=\"")
+        .next()
+        .unwrap()
+        .split('"')
+        .next()
+        .unwrap()
+        .to_string();
+    let body =
+        vtu.split(&format!("Name=\"{name}\"")).nth(1).unwrap().split('>').nth(1).unwrap().split('<').next().unwrap();
+    let bytes = unbase64(body);
+    let count = u64::from_le_bytes(bytes[..8].try_into().unwrap()) as usize;
+    let data = &bytes[8..];
+    assert_eq!(count, data.len(), "{name}: the header counts the bytes");
+    match tag.as_str() {
+        "Float64" => data.chunks(8).map(|c| f64::from_le_bytes(c.try_into().unwrap())).collect(),
+        "Int64" => data.chunks(8).map(|c| i64::from_le_bytes(c.try_into().unwrap()) as f64).collect(),
+        "Int32" => data.chunks(4).map(|c| i32::from_le_bytes(c.try_into().unwrap()) as f64).collect(),
+        "UInt8" => data.iter().map(|&b| b as f64).collect(),
+        other => panic!("{name}: type {other}"),
+    }
+}
+
+/// `[output] vtu = true`: one binary VTK XML file per case with the mesh's points and cells, the
+/// displacements of the NetCDF fields and the case's load as field data, and a `cases.pvd`
+/// listing every case at its load when the loads differ.
 #[test]
 fn vtu_files_hold_the_fields_of_every_case_and_the_collection_lists_them() {
     let out = tmp("vtu");
     let study = parse(&format!("{SMALL}\n[output]\nvtu = true\nvtu_stride = 40\n")).unwrap();
     study::run(&study, &opts(&out, 2)).unwrap();
     let pvd = std::fs::read_to_string(out.join("cases.pvd")).unwrap();
-    // The solve as a series: every 40th step, each listed file written, steps increasing, the
-    // last one not beyond the case's steps.
+    // The solve as a series: every 40th step, each listed file written, steps increasing.
     for case in study.cases() {
         let steps = std::fs::read_to_string(out.join("vtu").join(format!("{}.steps.pvd", case.id))).unwrap();
-        let listed: Vec<u64> =
+        let listed: Vec<f64> =
             steps.split("timestep=\"").skip(1).map(|t| t.split('"').next().unwrap().parse().unwrap()).collect();
         assert!(
-            !listed.is_empty() && listed.iter().all(|s| s % 40 == 0) && listed.windows(2).all(|w| w[0] < w[1]),
+            !listed.is_empty() && listed.iter().all(|s| s % 40.0 == 0.0) && listed.windows(2).all(|w| w[0] < w[1]),
             "{listed:?}"
         );
         for s in &listed {
             assert!(out.join("vtu").join(&case.id).join(format!("step_{s}.vtu")).is_file());
         }
     }
+    // Two methods at each P: the loads repeat, so the collection's time is the position.
     for (k, case) in study.cases().iter().enumerate() {
-        assert!(pvd.contains(&format!("timestep=\"{k}\" group=\"\" part=\"0\" file=\"vtu/{}.vtu\"", case.id)), "{pvd}");
+        assert!(
+            pvd.contains(&format!("timestep=\"{:?}\" group=\"\" part=\"0\" file=\"vtu/{}.vtu\"", k as f64, case.id)),
+            "{pvd}"
+        );
         let vtu = std::fs::read_to_string(out.join("vtu").join(format!("{}.vtu", case.id))).unwrap();
+        assert!(vtu.contains("format=\"binary\"") && !vtu.contains("format=\"ascii\""));
         let f = wrinkle::output::netcdf::read_fields(&out.join("fields").join(format!("{}.nc", case.id))).unwrap();
         assert!(vtu.contains(&format!("NumberOfPoints=\"{}\" NumberOfCells=\"{}\"", f.x.len(), f.connectivity.len())));
+        assert_eq!(vtu_array(&vtu, "load_N"), vec![case.load()], "the case's P as field data");
         // Every displacement component, as the NetCDF file holds them, node by node.
-        let values = |name: &str| -> Vec<f64> {
-            let body = vtu.split(&format!("Name=\"{name}\"")).nth(1).unwrap().split('>').nth(1).unwrap();
-            body.split('<').next().unwrap().split_whitespace().map(|v| v.parse().unwrap()).collect()
-        };
-        assert_eq!(values("u"), f.u.iter().flatten().copied().collect::<Vec<f64>>());
-        assert!(values("u").iter().any(|u| u.abs() > 0.1), "the apex moves");
+        assert_eq!(vtu_array(&vtu, "u"), f.u.iter().flatten().copied().collect::<Vec<f64>>());
+        assert!(vtu_array(&vtu, "u").iter().any(|u| u.abs() > 0.1), "the apex moves");
         // Offsets close each quad after its four nodes; the connectivity is the NetCDF one.
         let conn: Vec<f64> = f.connectivity.iter().flatten().map(|&n| n as f64).collect();
-        assert_eq!(values("connectivity"), conn);
-        assert_eq!(values("offsets"), (1..=f.connectivity.len()).map(|i| (4 * i) as f64).collect::<Vec<_>>());
+        assert_eq!(vtu_array(&vtu, "connectivity"), conn);
+        assert_eq!(vtu_array(&vtu, "offsets"), (1..=f.connectivity.len()).map(|i| (4 * i) as f64).collect::<Vec<_>>());
+        assert_eq!(vtu_array(&vtu, "types"), vec![9.0; f.connectivity.len()]);
+    }
+    let _ = std::fs::remove_dir_all(out);
+}
+
+/// A sweep of δ: the collection's time is δ, and no `vtu/` without `vtu = true`.
+#[test]
+fn the_collection_of_a_sweep_is_timed_by_the_load_and_vtu_is_only_written_when_asked() {
+    let (out, off) = (tmp("vtu-sweep"), tmp("vtu-off"));
+    let sweep =
+        "name = \"v\"\nscene = \"shear\"\n[mesh]\nnx = 12\nny = 4\n[load]\ndelta = [0.5, 1.0]\n[output]\nvtu = true\n";
+    let study = parse(sweep).unwrap();
+    study::run(&study, &opts(&out, 2)).unwrap();
+    let pvd = std::fs::read_to_string(out.join("cases.pvd")).unwrap();
+    for case in study.cases() {
+        assert!(
+            pvd.contains(&format!("timestep=\"{:?}\" group=\"\" part=\"0\" file=\"vtu/{}.vtu\"", case.load(), case.id)),
+            "{pvd}"
+        );
+        let vtu = std::fs::read_to_string(out.join("vtu").join(format!("{}.vtu", case.id))).unwrap();
+        assert_eq!(vtu_array(&vtu, "delta_mm"), vec![case.load()]);
+        assert_eq!(vtu_array(&vtu, "seed"), vec![1.0]);
+    }
+    study::run(&parse(&sweep.replace("vtu = true", "vtu = false")).unwrap(), &opts(&off, 2)).unwrap();
+    assert!(!off.join("vtu").exists(), "no vtu/ unless asked");
+    for d in [out, off] {
+        let _ = std::fs::remove_dir_all(d);
     }
 }
 
@@ -540,6 +658,19 @@ fn bad_mesh_inputs_are_refused_with_the_file_and_what_is_wrong() {
             .replace("2 1 0\n$EndNodes", "2 1 0\n3 3 0\n$EndNodes"),
     )
     .unwrap();
+    // Issue 33, defects 2-4: an empty group, a quad that repeats a corner, one with no area.
+    std::fs::write(
+        dir.join("empty.msh"),
+        msh.replace("$Elements\n3 4 1 4\n1 5 1 1\n1 1 4\n", "$Elements\n3 3 1 4\n1 5 1 0\n"),
+    )
+    .unwrap();
+    std::fs::write(dir.join("repeat.msh"), msh.replace("2 1 2 5 4\n", "2 1 2 1 4\n")).unwrap();
+    std::fs::write(dir.join("flat.msh"), msh.replace("0 1 0\n1 1 0\n2 1 0\n", "0 0 0\n1 0 0\n2 0 0\n")).unwrap();
+    std::fs::write(dir.join("text.msh"), "not a mesh\n").unwrap();
+    std::fs::create_dir_all(dir.join("folder.msh")).unwrap();
+    // A FIFO: opening it to read would wait for a writer forever.
+    let _ = std::fs::remove_file(dir.join("pipe.msh"));
+    assert!(std::process::Command::new("mkfifo").arg(dir.join("pipe.msh")).status().unwrap().success());
     let study = |file: &str, tail: &str| format!("name = \"m\"\nscene = \"mesh\"\n[mesh]\nfile = \"{file}\"\n{tail}");
     let support = "[[support]]\ngroup = \"left\"\nfix = \"all\"\n";
     let cases: &[(String, &[&str])] = &[
@@ -549,6 +680,13 @@ fn bad_mesh_inputs_are_refused_with_the_file_and_what_is_wrong() {
         (study("old.msh", support), &["b.toml:4", "only 4.1"]),
         (study("loose.msh", support), &["b.toml:4", "node 7", "belongs to no quadrilateral"]),
         (study("missing.msh", support), &["b.toml:4", "missing.msh"]),
+        (study("empty.msh", support), &["b.toml:6", "support[1].group", "'left' has no nodes"]),
+        (study("repeat.msh", support), &["b.toml:4", "repeat.msh", "quadrilateral 2 repeats node 1 at corners 1 and 3"]),
+        (study("flat.msh", support), &["b.toml:4", "quadrilateral 2 (nodes 1, 2, 5, 4) has no area"]),
+        (study("text.msh", support), &["b.toml:4", "not a gmsh MSH file"]),
+        (study("folder.msh", support), &["b.toml:4", "is a folder"]),
+        (study("/dev/zero", support), &["b.toml:4", "/dev/zero", "not a regular file"]),
+        (study("pipe.msh", support), &["b.toml:4", "pipe.msh", "not a regular file"]),
         (study("ok.msh", ""), &["needs at least one [[support]]"]),
         (study("ok.msh", "[[support]]\ngroup = \"sheet\"\nfix = \"all\"\n"), &["b.toml:5", "every DOF"]),
         (study("ok.msh", "[[support]]\ngroup = \"sheet\"\nfix = \"all\"\n[[support]]\ngroup = \"left\"\nfix = \"all\"\ndisplace = { u_x = 1.0 }\n"), &["node 1", "'sheet'", "'left'", "u_x"]),
@@ -567,6 +705,18 @@ fn bad_mesh_inputs_are_refused_with_the_file_and_what_is_wrong() {
             assert!(msg.contains(n), "'{n}' missing from: {msg}\n--- study:\n{text}");
         }
     }
+    // Issue 33: a mesh that looks drawn in metres is run, with a warning. The strip spans 2 mm;
+    // scaled by 100 it spans 200 mm, and a support's 50 mm is a quarter of that.
+    let warned = |file: &str, tail: &str| Study::parse(&study(file, tail), &dir.join("b.toml")).unwrap().warnings();
+    let moved =
+        "[[support]]\ngroup = \"left\"\nfix = \"all\"\n[[support]]\ngroup = \"right\"\ndisplace = { u_x = D }\n";
+    assert!(warned("ok.msh", support)[0].contains("the mesh spans only 2.0000 mm"), "{:?}", warned("ok.msh", support));
+    let scaled: String =
+        msh.replace("\n1 0 0\n2 0 0\n0 1 0\n1 1 0\n2 1 0\n", "\n100 0 0\n200 0 0\n0 100 0\n100 100 0\n200 100 0\n");
+    std::fs::write(dir.join("scaled.msh"), scaled).unwrap();
+    assert!(warned("scaled.msh", &moved.replace('D', "1.0")).is_empty());
+    let big = warned("scaled.msh", &moved.replace('D', "50.0"));
+    assert!(big.len() == 1 && big[0].contains("a support moves 50 mm, 25 %"), "{big:?}");
     // The binary: one line on stderr, exit status not 0, nothing written.
     std::fs::write(dir.join("tri.toml"), study("tri.msh", support)).unwrap();
     let out = dir.join("out");
