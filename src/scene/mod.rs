@@ -396,6 +396,26 @@ pub fn load_param(scene: SceneKind) -> &'static ParamDef {
     }
 }
 
+/// The symbol of the scene's load, and its unit: `δ` mm, `P` N, `λ` (a factor, "").
+pub fn load_symbol(scene: SceneKind) -> (&'static str, &'static str) {
+    let symbol = match scene {
+        SceneKind::Toggle => "P",
+        SceneKind::Mesh => "λ",
+        SceneKind::Shear | SceneKind::Tension => "δ",
+    };
+    (symbol, load_param(scene).unit)
+}
+
+/// The load, `δ = 3 mm`, `P = 20 N`, `λ = 1`.
+pub fn load_text(scene: SceneKind, value: f64) -> String {
+    let (symbol, unit) = load_symbol(scene);
+    if unit.is_empty() {
+        format!("{symbol} = {value}")
+    } else {
+        format!("{symbol} = {value} {unit}")
+    }
+}
+
 /// The load factor parameter's value for the case: δ (mm) or P (N).
 pub fn load(p: &Params) -> f64 {
     p.f64(load_param(p.scene))

@@ -31,7 +31,7 @@ pub struct Toggle {
     pub ny: usize,
     /// Amplitude (mm) of an antisymmetric imperfection z += A sin(π x / half_span); 0 = perfect.
     pub antisymmetric_imperfection: f64,
-    /// Shell element_kind.
+    /// Shell element kind.
     pub element_kind: crate::element::ElementKind,
     /// The element_kind's constants.
     pub element: crate::element::ElementConstants,

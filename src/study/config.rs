@@ -241,12 +241,45 @@ impl Checker<'_> {
             ));
         };
         let file = self.path.parent().unwrap_or(Path::new(".")).join(name.as_ref());
-        let bytes = std::fs::read(&file)
-            .map_err(|e| self.err("mesh.file", file_value.span(), format!("{}: {e}", file.display())))?;
-        let mesh = crate::scene::mesh_file::gmsh::read(&bytes)
-            .map_err(|e| self.err("mesh.file", file_value.span(), format!("{}: {e}", file.display())))?;
+        let at = |message: String| self.err("mesh.file", file_value.span(), format!("{}: {message}", file.display()));
+        let bytes = read_mesh_bytes(&file).map_err(at)?;
+        let mesh = crate::scene::mesh_file::gmsh::read(&bytes).map_err(at)?;
+        if mesh.quads.len() as u64 > crate::scene::MAX_ELEMENTS {
+            return Err(at(format!(
+                "{} quadrilaterals, more than the {} a case may have",
+                mesh.quads.len(),
+                crate::scene::MAX_ELEMENTS
+            )));
+        }
         Ok((file, bytes, mesh))
     }
+}
+
+/// Largest mesh file read, bytes: an ASCII MSH file of `scene::MAX_ELEMENTS` quadrilaterals
+/// is about 250 MB.
+pub const MAX_MESH_FILE_BYTES: u64 = 1 << 30;
+
+/// A mesh file's bytes: a regular file only (a FIFO would block, a device would not end), no
+/// larger than `MAX_MESH_FILE_BYTES`, and starting as an MSH file before the rest is read.
+fn read_mesh_bytes(file: &Path) -> Result<Vec<u8>, String> {
+    use std::io::Read;
+    let words = |e: std::io::Error| e.to_string();
+    let meta = std::fs::metadata(file).map_err(words)?;
+    if !meta.is_file() {
+        let what = if meta.is_dir() { "a folder" } else { "not a regular file (a pipe, socket or device)" };
+        return Err(format!("is {what}: give a gmsh .msh file"));
+    }
+    if meta.len() > MAX_MESH_FILE_BYTES {
+        return Err(format!("is {} bytes, more than the {MAX_MESH_FILE_BYTES} read", meta.len()));
+    }
+    let mut f = std::fs::File::open(file).map_err(words)?;
+    let mut head = Vec::new();
+    (&mut f).take(11).read_to_end(&mut head).map_err(words)?;
+    if head != b"$MeshFormat" {
+        return Err("does not begin with $MeshFormat: not a gmsh MSH file".into());
+    }
+    f.take(MAX_MESH_FILE_BYTES).read_to_end(&mut head).map_err(words)?;
+    Ok(head)
 }
 
 /// The entry of a top-level key of the study file.
@@ -278,8 +311,21 @@ impl MeshTables<'_> {
 
     /// A group the file has.
     fn known(&self, span: std::ops::Range<usize>, key: &str, group: &str) -> Result<(), StudyError> {
-        if self.mesh.groups.contains_key(group) {
-            return Ok(());
+        match self.mesh.groups.get(group) {
+            Some(nodes) if !nodes.is_empty() => return Ok(()),
+            // A group whose elements sit on an entity the file does not declare would hold
+            // nothing, and the sheet would float free.
+            Some(_) => {
+                return Err(self.checker.err(
+                    key,
+                    span,
+                    format!(
+                        "{}: physical group '{group}' has no nodes, so it would hold nothing (its element blocks are empty)",
+                        self.file.display()
+                    ),
+                ))
+            }
+            None => {}
         }
         let names: Vec<&str> = self.mesh.groups.keys().map(String::as_str).collect();
         Err(self.checker.err(
@@ -822,6 +868,15 @@ impl Study {
             vtu: base.bool(&VTU),
         };
         Ok(Study { name, scene, grid, base, output, element_size: sizes_given, mesh_file, path: path.to_path_buf() })
+    }
+
+    /// What looks wrong but is allowed, for the command line to print before it runs: a mesh
+    /// file whose size or prescribed motions look like metres in this millimetre model.
+    pub fn warnings(&self) -> Vec<String> {
+        let Some(m) = &self.mesh_file else { return Vec::new() };
+        let largest_factor =
+            self.cases().iter().flat_map(|c| crate::scene::levels(&c.params)).fold(0.0f64, |a, l| a.max(l.abs()));
+        m.unit_warning(largest_factor).into_iter().map(|w| format!("{}: {w}", self.path.display())).collect()
     }
 
     /// The cases of the study, in grid order.

@@ -55,6 +55,8 @@ fn tension_field_at(
 ) -> Result<(f64, f64), CaseError> {
     let mut q = params.clone();
     q.set(&crate::scene::elements::KIND, Value::Text(crate::element::ElementKind::MembraneTf.name()));
+    // The in-plane model carries no weight: gravity acts along z, which it holds.
+    q.set(&crate::scene::GRAVITY, Value::Float(0.0));
     let (Built { model, start, .. }, load_factor) = build(&q, None, None)?;
     let mut state = start;
     let settings = SolverSettings { method: Method::Newton, ..crate::solver::params::solver_settings(&q) };

@@ -373,3 +373,20 @@ fn a_seeded_pattern_has_the_spacing_and_angle_asked_for_and_an_in_plane_equilibr
         assert!(amplitude > 0.1 && amplitude < 1.0, "amplitude {amplitude} mm");
     }
 }
+
+/// Under the experiment's conditions (pre-strain, the sheet's weight) the seeded start is made:
+/// the tension field that sets the crests' angle is in-plane and carries no weight, so the
+/// crests run as in the weightless case (the pre-strain turns them a few degrees from 45).
+#[test]
+fn a_seeded_pattern_is_made_under_the_sheets_weight_and_a_prestrain() {
+    use wrinkle::post::wrinkles::crest_angle;
+    let text = |g: f64| {
+        format!("name = \"p\"\nscene = \"shear\"\n[mesh]\nelement_size = 8.0\n[load]\ndelta = 3.0\nprestrain = 4e-4\ngravity = {g:?}\n[imperfection]\npattern_spacing = 20.0\n")
+    };
+    let angle = |g: f64| {
+        let (model, state) = wrinkle::study::pattern::seeded_case_start(&case_of(&text(g))).expect("a seeded start");
+        crest_angle(&model, &state, |c| (c[0] - 190.0).abs() <= 95.0 && (c[1] - 64.0).abs() <= 32.0).unwrap()
+    };
+    let (heavy, weightless) = (angle(9810.0), angle(0.0));
+    assert!((heavy - weightless).abs() < 0.5 && (heavy - 45.0).abs() < 5.0, "{heavy} against {weightless} deg");
+}

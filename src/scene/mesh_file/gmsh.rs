@@ -8,7 +8,7 @@
 //! nodes are the nodes of every element (of any dimension, points included) on an entity that
 //! carries it, and the nodes classified on such an entity.
 
-use crate::math::vec3::V3;
+use crate::math::vec3::{cross, norm, sub, V3};
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 
 /// A mesh read from a MSH 4.1 file.
@@ -449,6 +449,7 @@ fn assemble(s: Sections) -> Result<GmshMesh, String> {
         let k = used.iter().filter(|u| !**u).count();
         return Err(format!("node {} (and {} more) belongs to no quadrilateral: remove unconnected nodes (gmsh: Mesh.SaveAll = 0, or Coherence Mesh)", s.node_tags[i], k - 1));
     }
+    check_corners(&quads, &quad_tags, &s.node_tags, &s.nodes)?;
     check_orientation(&quads, &quad_tags)?;
     Ok(GmshMesh {
         nodes: s.nodes,
@@ -459,16 +460,55 @@ fn assemble(s: Sections) -> Result<GmshMesh, String> {
     })
 }
 
+/// Every quadrilateral has four distinct corners and an area: a repeated node or corners on
+/// one line give a singular Jacobian, refused here with the file's own tags rather than later
+/// by an element index.
+fn check_corners(quads: &[[usize; 4]], tags: &[u64], node_tags: &[u64], nodes: &[V3]) -> Result<(), String> {
+    let diagonal = {
+        let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+        for x in nodes {
+            for k in 0..3 {
+                lo[k] = lo[k].min(x[k]);
+                hi[k] = hi[k].max(x[k]);
+            }
+        }
+        (0..3).map(|k| (hi[k] - lo[k]).powi(2)).sum::<f64>().sqrt()
+    };
+    for (q, tag) in quads.iter().zip(tags) {
+        for a in 0..4 {
+            for b in a + 1..4 {
+                if q[a] == q[b] {
+                    return Err(format!(
+                        "quadrilateral {tag} repeats node {} at corners {} and {}",
+                        node_tags[q[a]],
+                        a + 1,
+                        b + 1
+                    ));
+                }
+            }
+        }
+        // Area of the quad, half the norm of the cross product of its diagonals.
+        let x = q.map(|n| nodes[n]);
+        let area = 0.5 * norm(cross(sub(x[2], x[0]), sub(x[3], x[1])));
+        if !(area > 1e-12 * diagonal * diagonal) {
+            let corners: Vec<String> = q.iter().map(|&n| node_tags[n].to_string()).collect();
+            return Err(format!(
+                "quadrilateral {tag} (nodes {}) has no area: its corners lie on one line or point",
+                corners.join(", ")
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Neighbouring quadrilaterals must run along their shared edge in opposite directions, so that
 /// the averaged nodal normals (the directors) do not cancel.
 fn check_orientation(quads: &[[usize; 4]], tags: &[u64]) -> Result<(), String> {
+    // Repeated corners were refused by `check_corners`.
     let mut edges: HashMap<(usize, usize), usize> = HashMap::with_capacity(4 * quads.len());
     for (e, q) in quads.iter().enumerate() {
         for c in 0..4 {
             let edge = (q[c], q[(c + 1) % 4]);
-            if edge.0 == edge.1 {
-                return Err(format!("quadrilateral {} repeats node {}", tags[e], edge.0));
-            }
             if let Some(other) = edges.insert(edge, e) {
                 return Err(format!("quadrilaterals {} and {} are oriented oppositely (both run from the same node to the next along a shared edge): reorient the surface (gmsh: Mesh.ReverseSurface or Geometry.OrientedPhysicals)", tags[other], tags[e]));
             }

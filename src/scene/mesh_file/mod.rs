@@ -114,6 +114,29 @@ impl MeshScene {
         (lo, hi)
     }
 
+    /// A warning when the mesh looks drawn in metres (lengths here are mm, forces N, stresses
+    /// MPa): it spans less than 10 mm, or a support at load factor `largest_factor` moves by
+    /// more than a tenth of its span. A 380 mm sheet drawn in metres spans 0.38 "mm", and a
+    /// 2 mm shear of it is 5 times its size.
+    pub fn unit_warning(&self, largest_factor: f64) -> Option<String> {
+        let (lo, hi) = self.bounds();
+        let span = (hi[0] - lo[0]).max(hi[1] - lo[1]);
+        let motion =
+            self.supports.iter().flat_map(|s| s.displace.into_iter().flatten()).fold(0.0f64, |a, d| a.max(d.abs()));
+        let moved = motion * largest_factor;
+        let scale = "wrinkle's lengths are mm: if the mesh is drawn in metres, scale it by 1000 (gmsh: Mesh.ScalingFactor = 1000)";
+        if span < 10.0 {
+            Some(format!("the mesh spans only {span:.4} mm; {scale}"))
+        } else if moved > 0.1 * span {
+            Some(format!(
+                "a support moves {moved} mm, {:.0} % of the mesh's {span:.4} mm span; {scale}",
+                100.0 * moved / span
+            ))
+        } else {
+            None
+        }
+    }
+
     /// What holds each DOF of each node at load factor λ: (value, mm or rad, and the support
     /// that set it); None where free. Two supports holding one DOF at different values are an
     /// error naming the node.
