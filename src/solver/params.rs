@@ -209,13 +209,16 @@ pub static PTC_CONTROLLER: ParamDef = ParamDef {
     ..METHOD
 };
 
-/// Wall-clock limit per case.
+/// Wall-clock limit per case. The executor checks it between iterations, not inside an
+/// assembly or a factorization: a case can run past it by at most one iteration of its method
+/// (one DR step, one descent iteration, or one Newton iteration with its factorization and
+/// inertia). A grid-sequenced case gives each of its meshes this limit (study::sequence).
 pub static MAX_WALL_S: ParamDef = ParamDef {
     key: "max_wall_s",
     column: Some("max_wall_s"),
     kind: Kind::Float,
     unit: "s",
-    doc: "wall-clock limit of one case's solve, s (inf: none); ends it with outcome wall_clock",
+    doc: "wall-clock limit of one case's solve, s (inf: none); ends it with outcome wall_clock. Checked between iterations: a case can run past it by one iteration (one Newton iteration of a large model can take seconds); with grid_sequence, each mesh has this limit",
     in_id: InId::IfNotDefault,
     default: |_| Value::Float(f64::INFINITY),
     check: positive_or_infinite,

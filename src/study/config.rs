@@ -775,6 +775,32 @@ impl Checker<'_> {
 }
 
 impl Checker<'_> {
+    /// Every level of every case's path (or its load factor) times every prescribed motion and
+    /// scaled force of the mesh is finite: checked here, before the first level is solved, so
+    /// that no case fails mid-path at the level whose product overflows.
+    fn check_load_products(&self, m: &MeshScene, cases: &[super::Case], given: &[Given]) -> Result<(), StudyError> {
+        let motions: Vec<f64> = m
+            .supports
+            .iter()
+            .flat_map(|s| s.displace.iter().flatten().copied())
+            .chain(m.forces.iter().filter(|f| f.scaled).flat_map(|f| f.value.iter().copied()))
+            .collect();
+        for case in cases {
+            for level in crate::scene::levels(&case.params) {
+                if let Some(v) = motions.iter().find(|v| !(level * **v).is_finite()) {
+                    let key = if case.params.levels(&crate::scene::PATH).is_empty() { "load_factor" } else { "path" };
+                    let span = given.iter().find(|(d, _, _)| d.key == key).map_or(0..0, |(_, _, s)| s.clone());
+                    return Err(self.err(
+                        &format!("load.{key}"),
+                        span,
+                        format!("the load factor {level:e} times the prescribed {v:e} (mm or N) is not finite"),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Every built-in model within `scene::MAX_ELEMENTS` (a mesh file's size is its own): a
     /// larger one is refused here, before anything is allocated, naming the mesh key.
     fn check_model_sizes(
@@ -861,6 +887,9 @@ impl Study {
             return Err(c.err("output.vtu_stride", span, "writes ParaView files: it needs [output] vtu = true"));
         }
         let mesh_file = if scene == SceneKind::Mesh { Some(std::sync::Arc::new(c.mesh_scene(doc)?)) } else { None };
+        if let Some(m) = &mesh_file {
+            c.check_load_products(m, &grid.expand(&base, None), &given)?;
+        }
         let output = OutputSettings {
             fields: base.bool(&FIELDS),
             history: base.bool(&HISTORY),

@@ -697,6 +697,9 @@ fn bad_mesh_inputs_are_refused_with_the_file_and_what_is_wrong() {
         ("name = \"m\"\nscene = \"mesh\"\n[[support]]\ngroup = \"left\"\nfix = \"all\"\n".into(), &["mesh.file", "needs [mesh] file"]),
         ("name = \"m\"\nscene = \"shear\"\n[[support]]\ngroup = \"left\"\nfix = \"all\"\n".into(), &["b.toml:3", "scene 'mesh' only"]),
         (study("ok.msh", &format!("{support}[mesh]\nnx = 3\n")), &["duplicate"]),
+        // Issue 33: a path level whose product with a prescribed motion overflows, refused
+        // before the first level is solved.
+        (study("ok.msh", "[[support]]\ngroup = \"left\"\nfix = \"all\"\n[[support]]\ngroup = \"right\"\ndisplace = { u_x = 10.0 }\n[load]\npath = [1.0, 1e308]\n"), &["b.toml:12", "load.path", "1e308 times the prescribed 1e1", "not finite"]),
         (study("ok.msh", &format!("{support}[output]\nsection = [0.0, 0.5, 0.0, 0.5]\n")), &["b.toml:9", "output.section", "two distinct points"]),
     ];
     for (text, needles) in cases {
