@@ -20,8 +20,9 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Expand and run a study. Exit 0 when it ran (cases that did not converge are rows too);
-    /// with --strict, 1 when a case failed or ended on a saddle; 2 on bad input or a write error.
+    /// Expand and run a study. Exit 0 when it ran (cases that did not converge are rows too;
+    /// a warning when none converged); with --strict, 1 when a case failed or ended on a
+    /// saddle; 2 on bad input or a write error.
     Run {
         /// The study file (TOML).
         study: PathBuf,
@@ -85,7 +86,13 @@ enum Command {
         /// Print CSV instead of an aligned table.
         #[arg(long)]
         csv: bool,
+        /// Print the Markdown table of docs/verification.md (3 significant digits).
+        #[arg(long, conflicts_with = "csv")]
+        markdown: bool,
     },
+    /// Print every study key (type, unit, default per scene, description) as the Markdown
+    /// table of docs/keys.md
+    Keys,
 }
 
 fn parse_shard(s: &str) -> Result<Shard, String> {
@@ -115,8 +122,13 @@ fn announce(s: &Study, jobs: usize, threads_per_case: usize, cores: usize) {
     );
 }
 
-/// Exit 1 under --strict when a case is missing, failed or ended on a saddle.
+/// Exit 1 under --strict when a case is missing, failed or ended on a saddle. Without it a
+/// run that ran exits 0 however its cases ended (design.md §5.1: they are rows), but says so
+/// when none converged (issue 33: every case failing passed unnoticed).
 fn strict_exit(strict: bool, st: &study::RunStats) -> ExitCode {
+    if st.finished() > 0 && st.stable + st.saddle == 0 {
+        eprintln!("warning: no case converged ({}); --strict makes that exit 1", st.outcomes());
+    }
     if strict && !st.strict_ok() {
         eprintln!("--strict: not every case ended on a stable equilibrium ({})", st.outcomes());
         return ExitCode::FAILURE;
@@ -126,10 +138,15 @@ fn strict_exit(strict: bool, st: &study::RunStats) -> ExitCode {
 
 fn main() -> ExitCode {
     match Cli::parse().command {
-        Command::Verify { csv } => {
+        Command::Keys => {
+            let _ = write!(std::io::stdout().lock(), "{}", wrinkle::study::registry::markdown());
+            ExitCode::SUCCESS
+        }
+        Command::Verify { csv, markdown } => {
             let rows = wrinkle::verify::run_all();
+            let text = if markdown { wrinkle::verify::markdown(&rows) } else { wrinkle::verify::render(&rows, csv) };
             // A closed pipe (`wrinkle verify | head`) ends the output, not the process by a panic.
-            let _ = write!(std::io::stdout().lock(), "{}", wrinkle::verify::render(&rows, csv));
+            let _ = write!(std::io::stdout().lock(), "{text}");
             if rows.iter().filter(|r| r.counts()).all(|r| r.pass()) {
                 ExitCode::SUCCESS
             } else {

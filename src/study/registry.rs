@@ -32,6 +32,43 @@ pub fn find(table: &str, key: &str) -> Option<&'static ParamDef> {
     registry().into_iter().find(|d| d.table == table && d.key == key)
 }
 
+/// The study keys as a Markdown table (`wrinkle keys`, checked in as `docs/keys.md`): key,
+/// type, unit, the default per scene it applies to, and the declaration's description.
+pub fn markdown() -> String {
+    let mut out = String::from("| key | type | unit | default | scenes | description |\n|---|---|---|---|---|---|\n");
+    for d in registry() {
+        let scenes: Vec<SceneKind> = SceneKind::ALL.into_iter().filter(|s| (d.applies)(*s)).collect();
+        let defaults: Vec<(SceneKind, String)> = scenes.iter().map(|s| (*s, shown(&d.default_in(*s)))).collect();
+        let default = if defaults.windows(2).all(|w| w[0].1 == w[1].1) {
+            defaults.first().map_or(String::new(), |(_, v)| v.clone())
+        } else {
+            defaults.iter().map(|(s, v)| format!("{}: {v}", s.name())).collect::<Vec<_>>().join("; ")
+        };
+        let names: Vec<&str> = scenes.iter().map(|s| s.name()).collect();
+        let scenes = if names.len() == SceneKind::ALL.len() { "all".to_string() } else { names.join(", ") };
+        let kind = match d.kind {
+            crate::param::Kind::Choice(names) => names.join(" \\| "),
+            k => k.expecting(),
+        };
+        let unit = if d.unit.is_empty() { "" } else { d.unit };
+        out.push_str(&format!(
+            "| `{}` | {kind} | {unit} | {default} | {scenes} | {} |\n",
+            d.dotted(),
+            d.doc.replace('|', "\\|")
+        ));
+    }
+    out
+}
+
+/// A default as a study file would spell it.
+fn shown(v: &crate::param::Value) -> String {
+    match v {
+        crate::param::Value::Text(t) => format!("`\"{t}\"`"),
+        crate::param::Value::Float(x) if x.is_infinite() => "`inf`".into(),
+        other => format!("`{}`", other.canonical()),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -164,6 +164,32 @@ pub fn run_all() -> Vec<Row> {
     rows
 }
 
+/// The rows as the Markdown table of `docs/verification.md`: the reference and the computed
+/// value to 4 significant digits and the error to 2, so that the checked-in table does not
+/// drift with round-off (tests/integration/verification.rs compares it).
+pub fn markdown(rows: &[Row]) -> String {
+    let mut out = String::from(
+        "| benchmark | quantity | reference | computed | error | tolerance | pass |\n|---|---|---|---|---|---|---|\n",
+    );
+    for r in rows {
+        let pass = match (&r.known_defect, r.pass()) {
+            (None, p) => {
+                if p {
+                    "yes".to_string()
+                } else {
+                    "**no**".to_string()
+                }
+            }
+            (Some(why), p) => format!("{} (known defect: {why})", if p { "yes" } else { "no" }),
+        };
+        out.push_str(&format!(
+            "| {} | {} | {:.3e} | {:.3e} | {:.1e} | {:.0e} | {pass} |\n",
+            r.benchmark, r.quantity, r.reference, r.computed, r.rel_error, r.tolerance
+        ));
+    }
+    out
+}
+
 /// Render rows as an aligned text table or as CSV.
 pub fn render(rows: &[Row], csv: bool) -> String {
     let header = ["benchmark", "quantity", "reference", "computed", "rel_error", "tolerance", "pass"];

@@ -946,3 +946,31 @@ fn a_model_too_large_to_hold_is_refused_before_it_is_built() {
         assert!(err.contains("big.toml:4") && err.contains(key) && err.contains("more than the 2000000"), "{err}");
     }
 }
+
+#[test]
+fn a_run_in_which_no_case_converges_says_so_and_fails_strict() {
+    // Issue 33: every case failing passed unnoticed with exit 0. design.md §5.1 keeps exit 0
+    // for a study that ran; it now warns, and --strict exits 1. Kinetic DR with a one-step
+    // budget cannot converge the toggle; with the default budget it converges.
+    let dir = tmp("none-converge");
+    std::fs::create_dir_all(&dir).unwrap();
+    let study = |steps: &str| {
+        format!("name = \"n\"\nscene = \"toggle\"\n[mesh]\nnx = 2\n[load]\nP = 100.0\n[solver]\nmethod = \"kinetic\"\n{steps}")
+    };
+    let run = |text: String, out: &str, strict: bool| {
+        std::fs::write(dir.join("s.toml"), text).unwrap();
+        let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_wrinkle"));
+        cmd.args(["run", "--quiet", "--out"]).arg(dir.join(out)).arg(dir.join("s.toml"));
+        if strict {
+            cmd.arg("--strict");
+        }
+        cmd.output().unwrap()
+    };
+    let failed = run(study("max_steps = 1\n"), "failed", false);
+    assert_eq!(failed.status.code(), Some(0), "{}", String::from_utf8_lossy(&failed.stderr));
+    assert!(String::from_utf8_lossy(&failed.stderr).contains("no case converged"));
+    assert_eq!(run(study("max_steps = 1\n"), "failed-strict", true).status.code(), Some(1));
+    let ok = run(study(""), "ok", true);
+    assert_eq!(ok.status.code(), Some(0), "{}", String::from_utf8_lossy(&ok.stderr));
+    assert!(!String::from_utf8_lossy(&ok.stderr).contains("no case converged"));
+}

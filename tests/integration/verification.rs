@@ -41,6 +41,24 @@ fn every_verification_row_passes() {
     }
     let failed: Vec<&Row> = rows.iter().filter(|r| r.counts() && !r.pass()).collect();
     assert!(failed.is_empty(), "failed rows: {failed:#?}");
+    // The checked-in table is what these rows give (issue 33: generated, never hand-edited).
+    assert_generated("docs/verification.md", &wrinkle::verify::markdown(&rows), "wrinkle verify --markdown");
+}
+
+/// `path` holds `table` between its GENERATED markers; on drift, the command that rewrites it.
+pub fn assert_generated(path: &str, table: &str, command: &str) {
+    let text = std::fs::read_to_string(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(path)).unwrap();
+    let (begin, end) = ("<!-- GENERATED: begin -->\n", "<!-- GENERATED: end -->");
+    let inner = text.split_once(begin).and_then(|(_, rest)| rest.split_once(end)).map(|(inner, _)| inner);
+    assert!(
+        inner == Some(table),
+        "{path} is not what `{command}` prints: put its output between the GENERATED markers"
+    );
+}
+
+#[test]
+fn the_keys_table_is_the_registry() {
+    assert_generated("docs/keys.md", &wrinkle::study::registry::markdown(), "wrinkle keys");
 }
 
 #[test]
