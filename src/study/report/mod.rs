@@ -9,6 +9,7 @@
 
 mod cases;
 mod data;
+mod experiment;
 mod figures;
 mod load_path;
 mod monte_carlo;
@@ -104,6 +105,7 @@ pub fn write_report(out: &Path) -> Result<(), StudyError> {
     race::race(&mut report, &inputs)?;
     monte_carlo::monte_carlo(&mut report, &inputs)?;
     load_path::load_path(&mut report, &inputs)?;
+    experiment::experiment(&mut report, &inputs)?;
     figures::field_maps(&mut report, &inputs)?;
     figures::section_profiles(&mut report, &inputs)?;
     figures::histories(&mut report, &inputs)?;
