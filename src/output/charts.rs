@@ -505,7 +505,8 @@ fn colour_bar(
         .axis_desc_style(("sans-serif", LABEL))
         .label_style(("sans-serif", TICK))
         .y_labels(9)
-        .y_label_formatter(&|v| tick(*v, false))
+        // The tick at the middle of ±vmax comes out as round-off (-1.1e-16): it is 0.
+        .y_label_formatter(&|v| tick(if v.abs() < 1e-9 * vmax { 0.0 } else { *v }, false))
         .draw()
         .map_err(|e| enc(path, e))?;
     cb.draw_series((0..levels).map(|i| {

@@ -1,7 +1,6 @@
 //! A case's model: the scene built from the case's parameters, its start state, and how the
 //! solved state is probed (the toggle's apex, a membrane's section line, a mesh file's segment).
 
-use super::case::CaseError;
 use crate::model::state::State;
 use crate::model::Model;
 use crate::param::SceneKind;
@@ -77,4 +76,24 @@ pub(super) fn build(
             Ok((Built { model, start, probe: Probe::Membrane { nx: m.nx, ny: m.ny, lx, ly, line } }, 1.0))
         }
     }
+}
+
+/// Why a case could not even start.
+#[derive(Debug, thiserror::Error)]
+pub enum CaseError {
+    /// The scene's model could not be built.
+    #[error(transparent)]
+    Model(#[from] crate::model::ModelError),
+    /// Symbolic factorization failed.
+    #[error(transparent)]
+    Factor(#[from] crate::solver::FactorError),
+    /// The solver could not be set up.
+    #[error(transparent)]
+    Solver(#[from] crate::solver::SolverError),
+    /// A grid sequence's coarser meshes could not be built or solved.
+    #[error("{0}")]
+    GridSequence(String),
+    /// A seeded pattern's start could not be prepared.
+    #[error("{0}")]
+    Pattern(String),
 }

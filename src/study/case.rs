@@ -7,13 +7,13 @@ use super::measure::measure;
 use super::pattern::seeded_start;
 use super::sequence::sequenced_start;
 use crate::model::state::State;
-use crate::model::{Model, ModelError};
+use crate::model::Model;
 pub use crate::output::columns::CaseMetrics;
 use crate::output::parquet::HistoryRecord;
 use crate::param::Params;
 use crate::post::wrinkles::{element_stresses, ElementStress};
 use crate::scene::imperfection::Pattern;
-use crate::solver::{solve_observed, FactorError, Observer, SolveReport};
+use crate::solver::{solve_observed, Observer, SolveReport};
 
 /// Everything a finished case produces.
 #[derive(Clone, Debug)]
@@ -45,25 +45,7 @@ pub struct LevelResult {
     pub stresses: Vec<ElementStress>,
 }
 
-/// Why a case could not even start.
-#[derive(Debug, thiserror::Error)]
-pub enum CaseError {
-    /// The scene's model could not be built.
-    #[error(transparent)]
-    Model(#[from] ModelError),
-    /// Symbolic factorization failed.
-    #[error(transparent)]
-    Factor(#[from] FactorError),
-    /// The solver could not be set up.
-    #[error(transparent)]
-    Solver(#[from] crate::solver::SolverError),
-    /// A grid sequence's coarser meshes could not be built or solved.
-    #[error("{0}")]
-    GridSequence(String),
-    /// A seeded pattern's start could not be prepared.
-    #[error("{0}")]
-    Pattern(String),
-}
+pub use super::build::CaseError;
 
 /// The history rows of one solve, its steps counted from `offset` (the steps of the earlier
 /// levels of a path).

@@ -17,8 +17,8 @@
 //! the start is in equilibrium but for w. The case is solved from there. What the two
 //! preparatory solves spend is added to the case's counts.
 
+use super::build::CaseError;
 use super::build::{build, Built, Probe};
-use super::case::CaseError;
 use crate::model::dofs::UZ;
 use crate::model::state::State;
 use crate::model::Model;

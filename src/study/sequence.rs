@@ -1,8 +1,8 @@
 //! Nested iteration (`[solver] grid_sequence = n`; grid sequencing, Briggs, Henson & McCormick
 //! 2000, "A multigrid tutorial", §3): a case solved first on coarser meshes of its sheet.
 
+use super::build::CaseError;
 use super::build::{build, Built};
-use super::case::CaseError;
 use crate::model::state::State;
 use crate::model::Model;
 use crate::output::columns::CaseMetrics;
