@@ -189,6 +189,18 @@ fn default_method(p: &crate::param::Params) -> Value {
     Value::Text(method.name())
 }
 
+/// The imperfection a case gets when its study names none (issue 31): the smooth field, the
+/// same surface for a seed on every mesh, for the shells of the membranes and mesh files;
+/// the paper's nodal draw for the toggle (whose imperfection is its `antisymmetric` one) and
+/// for `membrane_tf` (flat: no imperfection at all). The declared default stays `nodal`, so
+/// cases that name it, and every case run before 0.11.0, keep their ids.
+fn default_imperfection_kind(p: &crate::param::Params) -> Value {
+    use crate::scene::imperfection::ImperfectionKind;
+    let flat = crate::scene::elements::is_tension_field(p) || p.scene == crate::param::SceneKind::Toggle;
+    Value::Text(if flat { ImperfectionKind::Nodal } else { ImperfectionKind::Field }.name())
+}
+
 /// The parameters whose default depends on the case, in registry order (each reads only
 /// parameters before it).
-pub static DERIVED_DEFAULTS: &[Derived] = &[(&crate::solver::params::METHOD, default_method)];
+pub static DERIVED_DEFAULTS: &[Derived] =
+    &[(&crate::scene::imperfection::KIND, default_imperfection_kind), (&crate::solver::params::METHOD, default_method)];

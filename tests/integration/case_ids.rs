@@ -11,7 +11,11 @@
 //! studies were added (issues 9, 10). In 0.8.0 `race-ptc-controllers` was added (issue 10), in
 //! 0.9.0 `ensemble-mesh-tension-fine` and `race-grid-sequence` (issues 9, 10), in 0.10.0
 //! `race-hybrid-newton` and `race-hybrid-newton-toggle`, and `race-methods-tension` gained
-//! `ptc`, `fire` and `trust_region` (issue 10; its earlier ids are kept).
+//! `ptc`, `fire` and `trust_region` (issue 10; its earlier ids are kept). In 0.11.0 the
+//! shells' default imperfection became the smooth field (issue 31): the studies measured with
+//! the nodal draw name `kind = "nodal"` and keep their ids; `quickstart` takes the field and
+//! got new ids; `mc-shear.toml` became `mc-shear-8mm.toml` (same ids) and a new `mc-shear.toml`
+//! runs at the default mesh; `experiment-*` and `ci-experiment` were added (issue 30).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -85,6 +89,12 @@ fn a_quoted_name_with_non_ascii_letters_round_trips_through_study_toml() {
 /// file, which a careless regeneration could overwrite).
 #[test]
 fn golden_ids_by_value() {
-    let study = Study::parse("name = \"g\"\nscene = \"shear\"\n[mesh]\nnx = 48\nny = 16\n[element]\nkind = \"mitc4\"\n[solver]\nmethod = [\"hybrid\", \"kinetic\"]\n", Path::new("g.toml")).unwrap();
-    assert_eq!(ids(&study), ["hybrid-bc53dd517fc8", "kinetic-d97912cad388"]);
+    let text = "name = \"g\"\nscene = \"shear\"\n[mesh]\nnx = 48\nny = 16\n[element]\nkind = \"mitc4\"\n[solver]\nmethod = [\"hybrid\", \"kinetic\"]\n";
+    // Naming the nodal draw keeps the ids it had as the default (until 0.11.0).
+    let nodal = Study::parse(&format!("{text}[imperfection]\nkind = \"nodal\"\n"), Path::new("g.toml")).unwrap();
+    assert_eq!(ids(&nodal), ["hybrid-bc53dd517fc8", "kinetic-d97912cad388"]);
+    // The field, the default since 0.11.0, enters the id with its correlation length.
+    let field = Study::parse(text, Path::new("g.toml")).unwrap();
+    assert_eq!(ids(&field), ["hybrid-adcd6a332d8d", "kinetic-208541740713"]);
+    assert!(field.cases()[0].parameters().iter().any(|(k, v)| *k == "imperfection_kind" && v == "field"));
 }
