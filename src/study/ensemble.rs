@@ -155,39 +155,8 @@ pub fn write(out: &Path, study: &Study) -> Result<EnsembleStats, StudyError> {
         for &r in rows {
             group_col[r] = Some(gid.clone());
         }
-        // The group row.
-        let stable = members.iter().filter(|&&r| pivots[r] == Some(0.0)).count();
-        let unstable = rows.iter().filter(|&&r| outcome[r].as_deref() == Some("converged_unstable")).count();
-        let n = rows.len();
-        let mut histogram: BTreeMap<u64, u64> = BTreeMap::new();
-        let crest = metrics.iter().find(|(m, _)| *m == "crest_count").map(|(_, v)| v);
-        for &r in &members {
-            if let Some(c) = crest.and_then(|v| v[r]) {
-                *histogram.entry(c as u64).or_default() += 1;
-            }
-        }
-        let share = |k: usize| Cell::F64(Some(k as f64 / n as f64));
-        let mut g: Record = vec![("group".into(), Cell::Str(Some(gid.clone())))];
-        g.extend(params.clone());
-        g.extend([
-            ("n_cases".to_string(), Cell::U64(Some(n as u64))),
-            ("n_converged".into(), Cell::U64(Some(members.len() as u64))),
-            ("share_stable".into(), share(stable)),
-            ("share_unstable".into(), share(unstable)),
-            ("share_not_converged".into(), share(n - members.len())),
-            ("n_states".into(), Cell::U64(Some(n_states as u64))),
-            // The crest-count histogram: the counts seen and the converged cases with each.
-            ("crest_counts".into(), Cell::U64s(Some(histogram.keys().copied().collect()))),
-            ("crest_count_cases".into(), Cell::U64s(Some(histogram.values().copied().collect()))),
-        ]);
-        for (m, values) in &metrics {
-            let s = sample(members.iter().filter_map(|&r| values[r]));
-            g.push((format!("{m}_mean"), Cell::F64(s.mean)));
-            g.push((format!("{m}_std"), Cell::F64(s.std)));
-            g.push((format!("{m}_ci95"), Cell::F64(s.ci95)));
-            g.push((format!("{m}_n"), Cell::U64(Some(s.n as u64))));
-        }
-        group_records.push(g);
+        let columns = GroupColumns { outcome: &outcome, pivots: &pivots, metrics: &metrics };
+        group_records.push(group_record(&columns, gid, params.clone(), rows, &members, n_states));
         // The state rows.
         let lowest = candidates.iter().map(|c| c.energy).fold(f64::INFINITY, f64::min);
         for s in 0..n_states {
@@ -243,6 +212,58 @@ pub fn write(out: &Path, study: &Study) -> Result<EnsembleStats, StudyError> {
         stats.datasets = write_datasets(out, &df, &by_id, &state_col)?;
     }
     Ok(stats)
+}
+
+/// The columns a group row reads.
+struct GroupColumns<'a> {
+    outcome: &'a [Option<String>],
+    pivots: &'a [Option<f64>],
+    metrics: &'a [(&'a str, Vec<Option<f64>>)],
+}
+
+/// One row of `groups.parquet`: the group's parameters, its shares of stable, unstable and
+/// unconverged cases, its states, the crest-count histogram (the counts seen and the converged
+/// cases with each) and, per metric, the mean, standard deviation and 95 % half-width over the
+/// converged cases (`members`).
+fn group_record(
+    c: &GroupColumns,
+    gid: &str,
+    params: impl Iterator<Item = (String, Cell)>,
+    rows: &[usize],
+    members: &[usize],
+    n_states: usize,
+) -> Record {
+    let stable = members.iter().filter(|&&r| c.pivots[r] == Some(0.0)).count();
+    let unstable = rows.iter().filter(|&&r| c.outcome[r].as_deref() == Some("converged_unstable")).count();
+    let n = rows.len();
+    let mut histogram: BTreeMap<u64, u64> = BTreeMap::new();
+    let crest = c.metrics.iter().find(|(m, _)| *m == "crest_count").map(|(_, v)| v);
+    for &r in members {
+        if let Some(k) = crest.and_then(|v| v[r]) {
+            *histogram.entry(k as u64).or_default() += 1;
+        }
+    }
+    let share = |k: usize| Cell::F64(Some(k as f64 / n as f64));
+    let mut g: Record = vec![("group".into(), Cell::Str(Some(gid.to_string())))];
+    g.extend(params);
+    g.extend([
+        ("n_cases".to_string(), Cell::U64(Some(n as u64))),
+        ("n_converged".into(), Cell::U64(Some(members.len() as u64))),
+        ("share_stable".into(), share(stable)),
+        ("share_unstable".into(), share(unstable)),
+        ("share_not_converged".into(), share(n - members.len())),
+        ("n_states".into(), Cell::U64(Some(n_states as u64))),
+        ("crest_counts".into(), Cell::U64s(Some(histogram.keys().copied().collect()))),
+        ("crest_count_cases".into(), Cell::U64s(Some(histogram.values().copied().collect()))),
+    ]);
+    for (m, values) in c.metrics {
+        let s = sample(members.iter().filter_map(|&r| values[r]));
+        g.push((format!("{m}_mean"), Cell::F64(s.mean)));
+        g.push((format!("{m}_std"), Cell::F64(s.std)));
+        g.push((format!("{m}_ci95"), Cell::F64(s.ci95)));
+        g.push((format!("{m}_n"), Cell::U64(Some(s.n as u64))));
+    }
+    g
 }
 
 /// `fields.nc` (one mesh) or `fields_<nx>x<ny>.nc` (one per mesh): the cases with a field file.
