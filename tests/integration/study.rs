@@ -974,3 +974,27 @@ fn a_run_in_which_no_case_converges_says_so_and_fails_strict() {
     assert_eq!(ok.status.code(), Some(0), "{}", String::from_utf8_lossy(&ok.stderr));
     assert!(!String::from_utf8_lossy(&ok.stderr).contains("no case converged"));
 }
+
+#[test]
+fn the_report_lists_the_states_that_seeded_and_random_starts_reach() {
+    // Issue 30, item 2: one problem started from the random field and from a seeded pattern;
+    // the section lists both, lowest energy first with E/E_min - 1 = 0, and draws the figure.
+    let dir = tmp("states-report");
+    let text = "name = \"s\"\nscene = \"shear\"\n[mesh]\nelement_size = 8.0\n[load]\ndelta = 3.0\n[imperfection]\nseed = 1\npattern_spacing = [0.0, 60.0]\n";
+    let s = Study::parse(text, &dir.join("s.toml")).unwrap();
+    let out = dir.join("out");
+    study::run(&s, &opts(&out, 2)).unwrap();
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    let section = md.split("## States by energy").nth(1).expect("the section is written");
+    let rows: Vec<&str> = section.lines().filter(|l| l.starts_with("| 3 |")).collect();
+    assert_eq!(rows.len(), 2, "{section}");
+    assert!(
+        rows.iter().any(|r| r.contains("pattern 60 mm, seed 1")) && rows.iter().any(|r| r.contains("random, seed 1"))
+    );
+    assert!(rows[0].contains("| 0.0e0 |"), "lowest first: {}", rows[0]);
+    let energy = |r: &str| r.split('|').nth(4).unwrap().trim().parse::<f64>().unwrap();
+    let above = |r: &str| r.split('|').nth(5).unwrap().trim().parse::<f64>().unwrap();
+    assert!(energy(rows[0]) <= energy(rows[1]) && above(rows[1]) >= 0.0, "{rows:?}");
+    assert!(out.join("plots/states_shear_3.png").is_file());
+    let _ = std::fs::remove_dir_all(dir);
+}

@@ -11,6 +11,7 @@ mod cases;
 mod data;
 mod experiment;
 mod figures;
+mod landscape;
 mod load_path;
 mod monte_carlo;
 mod race;
@@ -106,6 +107,7 @@ pub fn write_report(out: &Path) -> Result<(), StudyError> {
     monte_carlo::monte_carlo(&mut report, &inputs)?;
     load_path::load_path(&mut report, &inputs)?;
     experiment::experiment(&mut report, &inputs)?;
+    landscape::landscape(&mut report, &inputs)?;
     figures::field_maps(&mut report, &inputs)?;
     figures::section_profiles(&mut report, &inputs)?;
     figures::histories(&mut report, &inputs)?;
