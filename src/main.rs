@@ -232,13 +232,25 @@ fn main() -> ExitCode {
         Command::Merge { inputs, out, force, strict } => match study::merge(&inputs, &out, force) {
             Err(e) => fail(e),
             Ok(st) => {
-                eprintln!(
-                    "merged {} of the study's {} cases into {}: {}",
-                    st.finished(),
-                    st.selected,
-                    out.display(),
-                    st.outcomes()
-                );
+                let of_study = st.selected - st.missing.len();
+                if st.finished() > of_study {
+                    // --force merged folders of other studies: their cases are in the tables,
+                    // but study.toml (the first folder's) and so the report know only its own.
+                    eprintln!(
+                        "merged {} cases into {}: {}; {of_study} of them are cases of its study.toml, which the report covers",
+                        st.finished(),
+                        out.display(),
+                        st.outcomes()
+                    );
+                } else {
+                    eprintln!(
+                        "merged {} of the study's {} cases into {}: {}",
+                        st.finished(),
+                        st.selected,
+                        out.display(),
+                        st.outcomes()
+                    );
+                }
                 if !st.missing.is_empty() {
                     let shown: Vec<&str> = st.missing.iter().take(10).map(String::as_str).collect();
                     let more = if st.missing.len() > 10 {

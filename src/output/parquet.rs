@@ -114,6 +114,29 @@ pub fn frame(records: &[Record]) -> PolarsResult<DataFrame> {
     DataFrame::new(records.len(), cols)
 }
 
+/// A list column of summaries before 0.11.0 (schema ≤ 9), which wrote lists as text
+/// (`load_path = "[0.5,1.0]"`, `"[]"`), read as the list it spells. Polars' own cast from text
+/// to a list would make one null element of every value.
+fn text_lists(c: &Column, dtype: &DataType) -> PolarsResult<Column> {
+    let DataType::List(inner) = dtype else { polars_bail!(ComputeError: "{} is not a list column", c.name()) };
+    let lists = c
+        .str()?
+        .iter()
+        .map(|v| {
+            v.map(|text| {
+                let values: Vec<f64> = text
+                    .trim_matches(|ch| ch == '[' || ch == ']')
+                    .split(|ch: char| ch == ',' || ch.is_whitespace())
+                    .filter(|t| !t.is_empty())
+                    .map(|t| t.parse::<f64>().unwrap_or(f64::NAN))
+                    .collect();
+                Series::new("".into(), values)
+            })
+        })
+        .collect();
+    list_column(c.name(), lists, (**inner).clone())
+}
+
 /// A list column of these series (None: null) of inner type `inner`.
 fn list_column(name: &str, lists: Vec<Option<Series>>, inner: DataType) -> PolarsResult<Column> {
     let mut ca: ListChunked = lists.into_iter().collect();
@@ -236,6 +259,7 @@ impl Stack {
             .iter()
             .map(|(name, dtype)| match f.column(name) {
                 Ok(c) if c.dtype() == dtype => Ok(c.clone()),
+                Ok(c) if c.dtype() == &DataType::String && matches!(dtype, DataType::List(_)) => text_lists(c, dtype),
                 Ok(c) => c.cast(dtype),
                 Err(_) => Ok(Column::full_null(name.clone(), f.height(), dtype)),
             })

@@ -366,6 +366,18 @@ fn resume_accepts_per_case_files_of_an_older_schema_and_refuses_newer_ones() {
     assert_eq!(df.column("max_wall_s").unwrap().f64().unwrap().get(row), None, "null for the old file");
     assert_eq!(df.column("schema_version").unwrap().u64().unwrap().get(row), None);
     assert!(df.column("max_wall_s").unwrap().f64().unwrap().get((row + 1) % 4).is_some());
+    // Until 0.11.0 (schema 9) a load path was text: it is read as the list it spells.
+    for (text, want) in [("[1.0,3.0]", vec![1.0, 3.0]), ("[]", vec![])] {
+        let mut text_path = wrinkle::output::parquet::read(&file).unwrap();
+        text_path.with_column(Column::new("load_path".into(), [text])).unwrap();
+        wrinkle::output::parquet::write(&file, &mut text_path).unwrap();
+        study::run(&s, &RunOptions { resume: true, ..opts(&out, 2) }).unwrap();
+        let df = wrinkle::output::parquet::read(&out.join("summary.parquet")).unwrap();
+        let ids = df.column("case_id").unwrap().str().unwrap().clone();
+        let row = (0..4).find(|&i| ids.get(i) == Some(victim.as_str())).unwrap();
+        let list = df.column("load_path").unwrap().list().unwrap().get_as_series(row).unwrap();
+        assert_eq!(list.f64().unwrap().into_no_null_iter().collect::<Vec<_>>(), want, "{text}");
+    }
 
     let mut newer = wrinkle::output::parquet::read(&file).unwrap();
     newer.with_column(Column::new("schema_version".into(), [99u64])).unwrap();
