@@ -5,7 +5,7 @@
 //! one problem when they differ only in how they were started (seed, imperfection, pattern)
 //! and solved (method).
 
-use super::data::{group_key, load_column, load_heading, method_columns, Row};
+use super::data::{group_key, load_heading, method_columns, Row};
 use super::{Inputs, Report};
 use crate::output::charts::{line_chart, Axes, Series, Style};
 use crate::param::SceneKind;
@@ -123,7 +123,8 @@ fn figure(report: &mut Report, found: &[Found]) -> Result<(), StudyError> {
         });
     }
     series.retain(|s| !s.points.is_empty());
-    let what = format!("{} {} = {load}", case.scene.name(), load_column(case.scene));
+    let (symbol, unit) = crate::scene::load_symbol(case.scene);
+    let what = format!("{} {symbol} = {load} {unit}", case.scene.name()).trim_end().to_string();
     let (name, path) = report.file(&format!("states_{}_{load}", case.scene.name()));
     let axes = Axes::linear(format!("states by energy: {what}"), "central crest spacing (mm)", "E/E_min − 1");
     let drawn = line_chart(&path, &axes, &series)?;
