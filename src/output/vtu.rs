@@ -120,18 +120,12 @@ pub fn write_case(
     array(&mut s, "w", 1, (0..nn).map(|n| state.position(model, n)[2]));
     array(&mut s, "director", 3, state.triads.iter().flat_map(|t| t.v3));
     s.push_str("      </PointData>\n      <CellData Scalars=\"membrane_state\">\n");
-    let have = stresses.len() == ne;
-    let cell = |g: &dyn Fn(&ElementStress) -> f64| -> Vec<f64> {
-        if have {
-            stresses.iter().map(g).collect()
-        } else {
-            vec![f64::NAN; ne]
-        }
-    };
-    array(&mut s, "sigma_1", 1, cell(&|e| e.sigma_1).into_iter());
-    array(&mut s, "sigma_2", 1, cell(&|e| e.sigma_2).into_iter());
-    array(&mut s, "membrane_state", 1, (0..ne).map(|i| if have { stresses[i].state as i32 } else { -1 }));
-    array(&mut s, "wrinkle_direction", 1, cell(&|e| e.direction_deg).into_iter());
+    // The element values as the NetCDF files store them (NaN and state -1 without stresses).
+    let cells = super::netcdf::Fields::of(model, state, stresses);
+    array(&mut s, "sigma_1", 1, cells.sigma_1.into_iter());
+    array(&mut s, "sigma_2", 1, cells.sigma_2.into_iter());
+    array(&mut s, "membrane_state", 1, cells.membrane_state.into_iter());
+    array(&mut s, "wrinkle_direction", 1, cells.wrinkle_direction.into_iter());
     s.push_str("      </CellData>\n      <Points>\n");
     array(&mut s, "reference", 3, model.mesh.nodes.iter().flat_map(|x| *x));
     s.push_str("      </Points>\n      <Cells>\n");

@@ -26,34 +26,39 @@ use super::StudyError;
 use crate::output::OutputError;
 use std::path::{Path, PathBuf};
 
+/// `<folder>/<id><suffix>`: where a case's files are.
+fn case_file(out: &Path, folder: &str, id: &str, suffix: &str) -> PathBuf {
+    out.join(folder).join(format!("{id}{suffix}"))
+}
+
 /// `cases/<id>.summary.parquet`, the case's completion marker.
 pub fn summary_file(out: &Path, id: &str) -> PathBuf {
-    out.join("cases").join(format!("{id}.summary.parquet"))
+    case_file(out, "cases", id, ".summary.parquet")
 }
 
 /// `cases/<id>.history.parquet`.
 pub fn history_file(out: &Path, id: &str) -> PathBuf {
-    out.join("cases").join(format!("{id}.history.parquet"))
+    case_file(out, "cases", id, ".history.parquet")
 }
 
 /// `cases/<id>.path.parquet`.
 pub fn path_file(out: &Path, id: &str) -> PathBuf {
-    out.join("cases").join(format!("{id}.path.parquet"))
+    case_file(out, "cases", id, ".path.parquet")
 }
 
 /// `fields/<id>.path.nc`.
 pub fn path_fields_file(out: &Path, id: &str) -> PathBuf {
-    out.join("fields").join(format!("{id}.path.nc"))
+    case_file(out, "fields", id, ".path.nc")
 }
 
 /// `fields/<id>.nc`.
 pub fn fields_file(out: &Path, id: &str) -> PathBuf {
-    out.join("fields").join(format!("{id}.nc"))
+    case_file(out, "fields", id, ".nc")
 }
 
 /// `vtu/<id>.vtu`.
 pub fn vtu_file(out: &Path, id: &str) -> PathBuf {
-    out.join("vtu").join(format!("{id}.vtu"))
+    case_file(out, "vtu", id, ".vtu")
 }
 
 /// Whether the process `pid` is alive (Linux: /proc). Elsewhere, without /proc, every other

@@ -253,6 +253,18 @@ pub(super) fn mesh_text(c: &Case) -> String {
     }
 }
 
+/// One line-and-marker series per label, its points in order of x.
+pub(super) fn curves_by_x(curves: BTreeMap<String, Vec<(f64, f64)>>) -> Vec<crate::output::charts::Series> {
+    use crate::output::charts::{Series, Style};
+    curves
+        .into_iter()
+        .map(|(label, mut points)| {
+            points.sort_by(|a, b| a.0.total_cmp(&b.0));
+            Series::new(label, points, Style::LineMarkers)
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     #[test]

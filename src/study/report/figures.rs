@@ -253,13 +253,7 @@ fn accuracy_table_and_plots(
     for (curves, x_label, stem) in
         [(wall, "wall time (s)", "speed_accuracy_wall"), (evals, "residual evaluations", "speed_accuracy_evals")]
     {
-        let series: Vec<Series> = curves
-            .into_iter()
-            .map(|(label, mut points)| {
-                points.sort_by(|a, b| a.0.total_cmp(&b.0));
-                Series::new(label, points, Style::LineMarkers)
-            })
-            .collect();
+        let series = super::data::curves_by_x(curves);
         let (name, path) = report.file(&format!("{stem}_{}", slug(&what)));
         let axes = Axes::linear(format!("{x_label} against accuracy: {what}"), x_label, "relative displacement error")
             .log_log();

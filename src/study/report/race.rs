@@ -7,7 +7,7 @@
 
 use super::data::{group_key, label_of, method_columns, varying, Row};
 use super::{Inputs, Report};
-use crate::output::charts::{bar_chart, line_chart, Axes, Series, Style};
+use crate::output::charts::{bar_chart, line_chart, Axes};
 use crate::post::statistics::median;
 use crate::solver::Method;
 use crate::study::grid::Case;
@@ -113,13 +113,7 @@ fn race_figures(
         let (name, path) = report.file(&format!("{stem}_{scene}"));
         let title = format!("{scene}: {title}");
         let drawn = if sizes.len() > 1 {
-            let series: Vec<Series> = curve
-                .into_iter()
-                .map(|(label, mut pts)| {
-                    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-                    Series::new(label, pts, Style::LineMarkers)
-                })
-                .collect();
+            let series = super::data::curves_by_x(curve);
             line_chart(&path, &Axes::linear(&title, "free DOFs", y_label).log_log(), &series)?
         } else {
             let bars: Vec<(String, f64)> =
